@@ -1,0 +1,1 @@
+"""Simulated RealAnt bodies: MuJoCo and PyBullet backends built from :mod:`realant_edu.robot`."""

@@ -1,0 +1,56 @@
+"""The one small interface every backend speaks (mujoco, pybullet, and later virtual, real).
+
+A backend applies joint set-points and produces raw measurements. It knows nothing of
+tasks, rewards, stacking, latency, noise or learning: the env composes those on top.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+StartPose = Literal["lying", "standing"]
+
+
+@dataclass
+class Measurement:
+    """What a backend measured at one instant. Arrays are fresh copies (never aliased).
+
+    Pose fields describe the tracked point (centre of the tag plate's top face) in the world
+    frame; on the real robot they come from the camera, in sim from the true state. The
+    ``true_*`` fields are ground truth where the backend knows it (sims), else None.
+    """
+
+    time: float  # s since reset
+    joint_pos: np.ndarray  # (8,) rad, action order
+    joint_vel: np.ndarray  # (8,) rad/s, action order
+    position: np.ndarray | None  # (3,) tracked point, world, m; None when not measured (lost tag)
+    rotation: np.ndarray | None  # (3, 3) body-to-world rotation matrix; None when not measured
+    true_velocity: np.ndarray | None = None  # (3,) tracked point's linear velocity, world, m/s
+    true_rpy_rate: np.ndarray | None = None  # (3,) d/dt of (roll, pitch, yaw), rad/s
+    extra: dict = field(default_factory=dict)  # backend-specific telemetry (loads, temperatures, ...)
+
+
+class Backend(ABC):
+    """Applies set-points to the robot's joints and reports measurements, at 20 Hz steps."""
+
+    name: str = "backend"
+
+    @abstractmethod
+    def reset(self, start: StartPose, joint_angles: np.ndarray, rng: np.random.Generator) -> Measurement:
+        """Put the robot in a start pose, facing +x at the world origin, and measure it.
+
+        ``joint_angles`` (8,) rad are the joint angles and set-points to start from (the env
+        already added its perturbation); ``start`` says whether the torso lies on the floor
+        or stands on its feet. ``rng`` is the env's generator, for anything random here.
+        """
+
+    @abstractmethod
+    def step(self, joint_targets: np.ndarray) -> Measurement:
+        """Hold the set-points (8,) rad for one control period (0.05 s) and measure."""
+
+    def close(self) -> None:
+        """Release whatever the backend holds (simulator, port, sockets)."""
