@@ -29,6 +29,7 @@ class Measurement:
     joint_vel: np.ndarray  # (8,) rad/s, action order
     position: np.ndarray | None  # (3,) tracked point, world, m; None when not measured (lost tag)
     rotation: np.ndarray | None  # (3, 3) body-to-world rotation matrix; None when not measured
+    pose_time: float | None = None  # s, when the pose was measured (None: same as ``time``)
     true_velocity: np.ndarray | None = None  # (3,) tracked point's linear velocity, world, m/s
     true_rpy_rate: np.ndarray | None = None  # (3,) d/dt of (roll, pitch, yaw), rad/s
     extra: dict = field(default_factory=dict)  # backend-specific telemetry (loads, temperatures, ...)
@@ -38,6 +39,9 @@ class Backend(ABC):
     """Applies set-points to the robot's joints and reports measurements, at 20 Hz steps."""
 
     name: str = "backend"
+    simulated: bool = True
+    """True where poses are the true state: the env then adds latency and noise before the
+    estimator. False where poses come from a real tracker (virtual and real robots)."""
 
     @abstractmethod
     def reset(self, start: StartPose, joint_angles: np.ndarray, rng: np.random.Generator) -> Measurement:
