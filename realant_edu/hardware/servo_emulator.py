@@ -1,0 +1,137 @@
+"""An emulated AX-12A: its control table and how it answers Protocol 1.0 packets.
+
+It is the servo's *logic* only: what it stores and answers. Its motion comes from whoever
+owns it (the virtual board's MuJoCo plant writes the present_* registers each step and
+reads goal_position, torque_enable and torque_limit). The servo's own safety is modelled
+the way the datasheet describes it: above ``temperature_limit`` it sets the overheating
+error bit and (with the factory ``shutdown`` mask) drops its torque.
+"""
+
+from __future__ import annotations
+
+from realant_edu.hardware import ax12
+from realant_edu.hardware import protocol as p
+
+
+class EmulatedAX12:
+    """One AX-12A on an emulated bus."""
+
+    def __init__(self, servo_id: int) -> None:
+        self.table = bytearray(ax12.TABLE_SIZE)
+        for reg in ax12.CONTROL_TABLE:
+            if reg.default is not None:
+                self._store(reg.address, reg.size, reg.default)
+        self._store(3, 1, servo_id)
+        self._store(2, 1, 24)  # firmware version of a recent AX-12A
+        self._store(ax12.register("goal_position").address, 2, 512)
+        self._store(ax12.register("present_position").address, 2, 512)
+        self._store(ax12.register("present_voltage").address, 1, 120)
+        self._store(ax12.register("present_temperature").address, 1, 30)
+        self.answering = True
+        """False emulates a servo that has stopped answering (cable off, brown-out)."""
+
+    # -- register access ------------------------------------------------------------------
+    def _store(self, address: int, size: int, value: int) -> None:
+        self.table[address : address + size] = int(value).to_bytes(size, "little")
+
+    def get(self, name: str) -> int:
+        reg = ax12.register(name)
+        return int.from_bytes(self.table[reg.address : reg.address + reg.size], "little")
+
+    def set(self, name: str, value: int) -> None:
+        """Set any register (the plant uses this for present_* values)."""
+        reg = ax12.register(name)
+        self._store(reg.address, reg.size, value)
+
+    @property
+    def servo_id(self) -> int:
+        return self.table[3]
+
+    @property
+    def error(self) -> int:
+        """The status packet error byte this servo reports now."""
+        err = 0
+        if self.get("present_temperature") > self.get("temperature_limit"):
+            err |= p.ERROR_OVERHEATING
+        volts = self.get("present_voltage")
+        if not self.get("min_voltage_limit") <= volts <= self.get("max_voltage_limit"):
+            err |= p.ERROR_VOLTAGE
+        return err
+
+    def torque_active(self) -> bool:
+        """Whether the motor is driven: enabled and not shut down by an alarm."""
+        shut = self.error & self.get("shutdown")
+        if shut:
+            self.set("torque_enable", 0)
+        return bool(self.get("torque_enable")) and not shut
+
+    # -- the bus --------------------------------------------------------------------------
+    def handle(self, packet: p.Packet) -> bytes | None:
+        """Act on an instruction packet; return the status packet bytes, or None (no answer)."""
+        if not self.answering:
+            return None
+        mine = packet.servo_id == self.servo_id
+        if not (mine or packet.servo_id == p.BROADCAST_ID):
+            return None
+        ins, prm = packet.code, packet.params
+        status_error = self.error
+        reply = b""
+        if ins == p.PING:
+            pass
+        elif ins == p.READ and len(prm) == 2:
+            addr, n = prm
+            if addr + n > ax12.TABLE_SIZE:
+                status_error |= p.ERROR_RANGE
+            else:
+                reply = bytes(self.table[addr : addr + n])
+        elif ins == p.WRITE and len(prm) >= 2:
+            status_error |= self._write(prm[0], prm[1:])
+        elif ins == p.SYNC_WRITE and len(prm) >= 2:
+            addr, size = prm[0], prm[1]
+            for k in range(2, len(prm) - size, size + 1):
+                if prm[k] == self.servo_id:
+                    self._write(addr, prm[k + 1 : k + 1 + size])
+            return None  # sync write is always broadcast: no answer
+        else:
+            status_error |= p.ERROR_INSTRUCTION
+        if not mine or self.get("status_return_level") == 0:
+            return None
+        if self.get("status_return_level") == 1 and ins != p.READ and ins != p.PING:
+            return None
+        return p.encode(self.servo_id, status_error, reply)
+
+    def _write(self, address: int, data: bytes) -> int:
+        if address + len(data) > ax12.TABLE_SIZE:
+            return p.ERROR_RANGE
+        for k in range(len(data)):
+            covering = [r for r in ax12.CONTROL_TABLE if r.address <= address + k < r.address + r.size]
+            if not covering or not covering[0].writable:
+                return p.ERROR_RANGE
+        self.table[address : address + len(data)] = data
+        goal = ax12.register("goal_position")
+        if address <= goal.address + 1 and address + len(data) > goal.address:
+            lo, hi = self.get("cw_angle_limit"), self.get("ccw_angle_limit")
+            g = self.get("goal_position")
+            if not lo <= g <= hi:
+                self.set("goal_position", min(max(g, lo), hi))
+                return p.ERROR_ANGLE_LIMIT
+        return 0
+
+
+class EmulatedBus:
+    """A half-duplex bus of emulated servos: bytes in, status bytes out."""
+
+    def __init__(self, servos: list[EmulatedAX12]) -> None:
+        self.servos = {s.servo_id: s for s in servos}
+        self._reader = p.PacketReader()
+
+    def transact(self, data: bytes) -> bytes:
+        """Deliver instruction bytes to every servo; return what they answered."""
+        out = bytearray()
+        for packet in self._reader.feed(data):
+            for servo in list(self.servos.values()):
+                reply = servo.handle(packet)
+                if reply:
+                    out += reply
+            self.servos = {s.servo_id: s for s in self.servos.values()}  # a WRITE may change an ID
+        return bytes(out)
