@@ -1,0 +1,275 @@
+"""The RealAnt Gymnasium env: one env for every backend, task, latency and noise setting.
+
+Switching from sim to the robot is one word: ``backend="mujoco"`` -> ``"real"``.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections import deque
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from realant_edu import robot
+from realant_edu.estimation import (
+    DEFAULT_DIFFERENTIATOR_LENGTH,
+    DEFAULT_Z_TIME_CONSTANT,
+    PoseEstimator,
+    body_from_truth,
+    build_frame,
+    matrix_from_rpy,
+    rpy_from_matrix,
+)
+from realant_edu.sim.base import Backend, Measurement
+from realant_edu.tasks import Task, make_task
+
+# name -> "module:Class"; imported only when asked for, so the sims never need hardware.
+BACKENDS: dict[str, str] = {
+    "mujoco": "realant_edu.sim.mujoco_backend:MujocoBackend",
+    "pybullet": "realant_edu.sim.pybullet_backend:PybulletBackend",
+    "virtual": "realant_edu.hardware.virtual_backend:VirtualBackend",
+    "real": "realant_edu.runtime.real_backend:RealBackend",
+}
+
+DEFAULT_LATENCY_STEPS = 2  # the paper's 100 ms tracking latency at 20 Hz
+DEFAULT_XYZ_NOISE = 0.01  # m, Gaussian sigma on the tracked position (sim)
+DEFAULT_RPY_NOISE = 0.01  # rad, Gaussian sigma on roll, pitch, yaw (sim)
+DEFAULT_JOINT_PERTURBATION = 0.02  # rad, uniform half-width added to the start joint angles
+
+
+def make_backend(name: str, **kwargs: Any) -> Backend:
+    """A backend by name (see :data:`BACKENDS`), with a clear error for an unknown one."""
+    if name not in BACKENDS:
+        raise ValueError(f"unknown backend {name!r}; backends are {sorted(BACKENDS)}")
+    module, cls = BACKENDS[name].split(":")
+    try:
+        backend_cls = getattr(importlib.import_module(module), cls)
+    except ImportError as e:
+        raise ImportError(f"backend {name!r} could not be loaded ({e}): run `realant doctor` to see what is missing") from e
+    return backend_cls(**kwargs)
+
+
+class RealAntEnv(gym.Env):
+    """RealAnt: an 8-joint quadruped learning to stand, sleep, turn and walk.
+
+    **Observation** (Box, 116 float32): the last 4 frames of 29 values, oldest first.
+
+    ====== ============================================================ ======
+    index  value (one frame)                                            unit
+    ====== ============================================================ ======
+    0-2    torso velocity x, y, z, world frame (estimated)              m/s
+    3      z of the tracked point (low-passed)                          m
+    4-9    sin(roll), sin(pitch), sin(yaw), cos(roll), cos(pitch),      -
+           cos(yaw)
+    10-12  roll, pitch, yaw rates of the unwrapped angles (estimated)   rad/s
+    13-20  joint angles, action order                                   rad
+    21-28  joint speeds, action order                                   rad/s
+    ====== ============================================================ ======
+
+    Joint order: fl_hip, fl_ankle, bl_hip, bl_ankle, br_hip, br_ankle, fr_hip, fr_ankle.
+    The body part (0-12) comes from pose measurements through
+    :class:`~realant_edu.estimation.PoseEstimator`: on the robot from the camera tracker;
+    in sim from the true pose, delayed by ``latency_steps`` and with Gaussian noise.
+
+    **Action** (Box, 8 float32 in [-1, 1]): joint set-points, q = mid + a * half, hip mid 0
+    half 40 deg, ankle mid 35 deg half 55 deg. Out-of-range values are clipped and counted in
+    ``info["clipped_actions"]``; a wrong shape or a NaN raises ValueError.
+
+    **Rewards** (from the newest frame, the same code in sim and on the robot):
+
+    =====  ======================================================  ==========
+    task   reward per step                                         start
+    =====  ======================================================  ==========
+    walk   vx, forward velocity along world x (m/s)                lying
+    turn   -d^2, d = angular distance of (yaw - start yaw) from pi  lying
+    stand  -(z - 0.12)^2                                           lying
+    sleep  -z^2                                                    standing
+    =====  ======================================================  ==========
+
+    **Episodes**: 200 steps at 20 Hz (10 s), ended by truncation only (``terminated`` is
+    always False). The start joint angles get a uniform perturbation from the env's RNG.
+
+    **info** after each step: ``reward_terms`` (dict), ``clipped_actions`` (this step),
+    ``clipped_actions_total``; and where the backend knows the truth (sims):
+    ``true_position`` (3,) tracked point in world, ``true_rotation`` (3, 3),
+    ``true_velocity`` (3,), ``true_distance`` (m moved along world x since reset),
+    ``true_yaw_turned`` (rad, unwrapped, since reset). Also ``pose_gaps`` and
+    ``pose_outliers`` counts from the estimator.
+
+    **Arguments**
+
+    ====================  ========  =========================================================
+    argument              default   meaning
+    ====================  ========  =========================================================
+    task                  "walk"    "stand", "sleep", "turn" or "walk"
+    backend               "mujoco"  "mujoco", "pybullet", "virtual" or "real"
+    latency_steps         2         pose latency in control steps (sim backends only)
+    xyz_noise             0.01      sigma of pose position noise, m (sim backends only)
+    rpy_noise             0.01      sigma of roll/pitch/yaw noise, rad (sim backends only)
+    stack                 4         frames stacked in one observation
+    true_velocities       False     sim only: true velocities and rates instead of estimates
+    differentiator_length 5         Holoborodko differentiator length (odd)
+    z_time_constant       0.05      s, low-pass on z
+    joint_perturbation    0.02      rad, half-width of the start perturbation
+    max_episode_steps     200       truncation
+    backend_kwargs        None      passed to the backend (friction, servo, port, ...)
+    ====================  ========  =========================================================
+    """
+
+    metadata = {"render_modes": [], "render_fps": robot.CONTROL_HZ}
+
+    def __init__(
+        self,
+        task: str = "walk",
+        backend: str = "mujoco",
+        latency_steps: int = DEFAULT_LATENCY_STEPS,
+        xyz_noise: float = DEFAULT_XYZ_NOISE,
+        rpy_noise: float = DEFAULT_RPY_NOISE,
+        stack: int = robot.OBS_STACK,
+        true_velocities: bool = False,
+        differentiator_length: int = DEFAULT_DIFFERENTIATOR_LENGTH,
+        z_time_constant: float = DEFAULT_Z_TIME_CONSTANT,
+        joint_perturbation: float = DEFAULT_JOINT_PERTURBATION,
+        max_episode_steps: int = robot.EPISODE_STEPS,
+        backend_kwargs: dict | None = None,
+    ) -> None:
+        self.task: Task = make_task(task)
+        if backend not in BACKENDS:
+            raise ValueError(f"unknown backend {backend!r}; backends are {sorted(BACKENDS)}")
+        for name, value in (("latency_steps", latency_steps), ("stack", stack - 1), ("max_episode_steps", max_episode_steps - 1)):
+            if int(value) != value or value < 0:
+                raise ValueError(f"{name} must be a whole number >= {0 if name == 'latency_steps' else 1}, got {value!r}")
+        for name, value in (("xyz_noise", xyz_noise), ("rpy_noise", rpy_noise), ("joint_perturbation", joint_perturbation)):
+            if not np.isfinite(value) or value < 0:
+                raise ValueError(f"{name} must be a number >= 0, got {value!r}")
+        self.backend_name = backend
+        self.latency_steps = int(latency_steps)
+        self.xyz_noise = float(xyz_noise)
+        self.rpy_noise = float(rpy_noise)
+        self.stack = int(stack)
+        self.true_velocities = bool(true_velocities)
+        self.joint_perturbation = float(joint_perturbation)
+        self.max_episode_steps = int(max_episode_steps)
+        self._estimator_args = (differentiator_length, z_time_constant)
+        PoseEstimator(*self._estimator_args)  # validate now, not at the first reset
+
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (robot.OBS_FRAME_SIZE * self.stack,), np.float32)
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (robot.NUM_JOINTS,), np.float32)
+
+        self.backend: Backend = make_backend(backend, **(backend_kwargs or {}))
+        self.estimator = PoseEstimator(*self._estimator_args)
+        self._frames: deque[np.ndarray] = deque(maxlen=self.stack)
+        self._poses: deque[tuple[float, np.ndarray, np.ndarray] | None] = deque()
+        self.last_measurement: Measurement | None = None
+        self.steps = 0
+        self.clipped_total = 0
+        self._start_x = 0.0
+        self._yaw = 0.0
+        self._start_yaw = 0.0
+
+    # -- the pose path: what the estimator is fed --------------------------------------
+    def _measured_pose(self, m: Measurement):
+        """The pose the estimator sees now: on sims, a delayed and noisy copy of the truth."""
+        t = m.pose_time if m.pose_time is not None else m.time
+        if not self.backend.simulated:
+            return t, m.position, m.rotation
+        pose = None
+        if m.position is not None and m.rotation is not None:
+            rng = self.np_random
+            position = m.position + rng.normal(0.0, self.xyz_noise, 3) if self.xyz_noise else m.position
+            rotation = m.rotation
+            if self.rpy_noise:
+                rotation = matrix_from_rpy(*(rpy_from_matrix(m.rotation) + rng.normal(0.0, self.rpy_noise, 3)))
+            pose = (t, position, rotation)
+        self._poses.append(pose)
+        if len(self._poses) <= self.latency_steps:
+            return self._poses[0] if self._poses[0] is not None else (t, None, None)
+        delayed = self._poses.popleft()
+        return delayed if delayed is not None else (t, None, None)
+
+    def _frame(self, m: Measurement, first: bool) -> np.ndarray:
+        t, position, rotation = self._measured_pose(m)
+        if self.true_velocities and m.true_velocity is not None:
+            body = body_from_truth(m.position, m.rotation, m.true_velocity, m.true_rpy_rate)
+        elif first:
+            if position is None:
+                raise RuntimeError(
+                    f"the {self.backend_name} backend gave no pose at reset: is the robot's tag in view of the camera?"
+                )
+            body = self.estimator.reset(t, position, rotation)
+        else:
+            body = self.estimator.update(t, position, rotation)
+        return build_frame(body, m.joint_pos, m.joint_vel)
+
+    def _observation(self) -> np.ndarray:
+        return np.concatenate(self._frames).astype(np.float32)
+
+    def _info(self, m: Measurement, terms: dict[str, float], clipped: int) -> dict[str, Any]:
+        info: dict[str, Any] = {
+            "reward_terms": terms,
+            "clipped_actions": clipped,
+            "clipped_actions_total": self.clipped_total,
+            "pose_gaps": self.estimator.gaps,
+            "pose_outliers": self.estimator.outliers,
+        }
+        if self.backend.simulated and m.position is not None:
+            yaw = rpy_from_matrix(m.rotation)[2]
+            self._yaw += (yaw - self._yaw + np.pi) % (2 * np.pi) - np.pi
+            info.update(
+                true_position=m.position.copy(),
+                true_rotation=m.rotation.copy(),
+                true_velocity=None if m.true_velocity is None else m.true_velocity.copy(),
+                true_distance=float(m.position[0] - self._start_x),
+                true_yaw_turned=float(self._yaw - self._start_yaw),
+            )
+        return info
+
+    # -- Gymnasium API ---------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        if self.task.start == "standing":
+            start = robot.standing_joint_angles()
+        else:
+            start = np.zeros(robot.NUM_JOINTS)
+        start = start + self.np_random.uniform(-self.joint_perturbation, self.joint_perturbation, robot.NUM_JOINTS)
+        start = np.clip(start, robot.JOINT_LOWER, robot.JOINT_UPPER)
+        m = self.backend.reset(self.task.start, start, self.np_random)
+        self.last_measurement = m
+        self.steps = 0
+        self.clipped_total = 0
+        self._poses.clear()
+        self.estimator = PoseEstimator(*self._estimator_args)
+        frame = self._frame(m, first=True)
+        self._frames.clear()
+        self._frames.extend([frame] * self.stack)
+        self.task.reset(frame)
+        if m.position is not None and self.backend.simulated:
+            self._start_x = float(m.position[0])
+            self._yaw = self._start_yaw = float(rpy_from_matrix(m.rotation)[2])
+        return self._observation(), self._info(m, {}, 0)
+
+    def step(self, action):
+        if self.last_measurement is None:
+            raise RuntimeError("call reset() before step()")
+        action, clipped = robot.clip_action(action)
+        self.clipped_total += clipped
+        m = self.backend.step(robot.action_to_joint_targets(action))
+        self.last_measurement = m
+        self.steps += 1
+        frame = self._frame(m, first=False)
+        self._frames.append(frame)
+        reward, terms = self.task.reward(frame)
+        truncated = self.steps >= self.max_episode_steps
+        return self._observation(), float(reward), False, truncated, self._info(m, terms, clipped)
+
+    def close(self) -> None:
+        if getattr(self, "backend", None) is not None:
+            self.backend.close()
+            self.backend = None  # type: ignore[assignment]
+
+
+def make(env_id: str = "RealAnt-Walk-v0", **kwargs: Any) -> gym.Env:
+    """``gymnasium.make`` for RealAnt ids, e.g. ``make("RealAnt-Stand-v0", backend="real")``."""
+    return gym.make(env_id, **kwargs)

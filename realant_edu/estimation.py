@@ -1,0 +1,325 @@
+"""From timestamped pose measurements to the 29-value observation frame.
+
+The same code runs in sim and on the robot: the sims feed it delayed, noisy copies of the
+true pose; the robot feeds it the camera tracker's poses. Pieces, each usable alone:
+
+- Euler conversion (intrinsic Z-Y-X: R = Rz(yaw) Ry(pitch) Rx(roll)) from rotation
+  matrices and from both simulators' quaternion orders.
+- :class:`HoloborodkoDifferentiator`: Holoborodko's smooth noise-robust differentiator,
+  applied to the last N samples (past samples only). It estimates the derivative at the
+  window's centre, so its estimate is ``(N - 1) / 2`` samples old: 2 samples (0.1 s at
+  20 Hz) for the default N = 5.
+- :class:`LowPass`: a first-order low-pass filter (for z, the camera's noisiest axis).
+- :class:`OutlierFilter`: rejects poses that jump implausibly or go below the floor.
+- :class:`PoseEstimator`: all of the above, giving the body part (indices 0-12) of a frame.
+- :func:`build_frame`: body part plus joint angles and speeds -> the 29-value frame.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from realant_edu import robot
+
+# ---------------------------------------------------------------------------------------
+# Orientation
+# ---------------------------------------------------------------------------------------
+
+
+def rpy_from_matrix(R: np.ndarray) -> np.ndarray:
+    """(roll, pitch, yaw) in rad of a body-to-world rotation R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    R = np.asarray(R, dtype=np.float64)
+    if R.shape != (3, 3):
+        raise ValueError(f"a rotation matrix must have shape (3, 3), got {R.shape}")
+    pitch = math.asin(max(-1.0, min(1.0, -R[2, 0])))
+    roll = math.atan2(R[2, 1], R[2, 2])
+    yaw = math.atan2(R[1, 0], R[0, 0])
+    return np.array([roll, pitch, yaw])
+
+
+def matrix_from_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """The rotation matrix Rz(yaw) Ry(pitch) Rx(roll)."""
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
+def matrix_from_quat_wxyz(q: np.ndarray) -> np.ndarray:
+    """Rotation matrix of a unit quaternion in (w, x, y, z) order (MuJoCo's)."""
+    w, x, y, z = np.asarray(q, dtype=np.float64) / np.linalg.norm(q)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def rpy_from_quat_wxyz(q: np.ndarray) -> np.ndarray:
+    """(roll, pitch, yaw) of a MuJoCo quaternion (w, x, y, z)."""
+    return rpy_from_matrix(matrix_from_quat_wxyz(q))
+
+
+def rpy_from_quat_xyzw(q: np.ndarray) -> np.ndarray:
+    """(roll, pitch, yaw) of a PyBullet quaternion (x, y, z, w)."""
+    x, y, z, w = q
+    return rpy_from_matrix(matrix_from_quat_wxyz((w, x, y, z)))
+
+
+def wrap_angle(a: float) -> float:
+    """An angle wrapped to [-pi, pi)."""
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def rotation_angle_between(R1: np.ndarray, R2: np.ndarray) -> float:
+    """Angle (rad) of the rotation that takes R1 to R2."""
+    c = (np.trace(R1.T @ R2) - 1.0) / 2.0
+    return math.acos(max(-1.0, min(1.0, c)))
+
+
+# ---------------------------------------------------------------------------------------
+# Filters
+# ---------------------------------------------------------------------------------------
+
+
+def holoborodko_coefficients(n: int) -> np.ndarray:
+    """Weights w of the N-point smooth noise-robust differentiator, oldest sample first.
+
+    The derivative at the window's centre is ``sum(w * f) / h``; for N = 5 it is
+    ``(2 (f[1] - f[-1]) + (f[2] - f[-2])) / (8 h)``. N must be odd and at least 3.
+    """
+    if n < 3 or n % 2 == 0:
+        raise ValueError(f"the differentiator's length must be odd and >= 3, got {n}")
+    m, half = (n - 3) // 2, (n - 1) // 2
+    c = [(math.comb(2 * m, m - k + 1) - (math.comb(2 * m, m - k - 1) if m - k - 1 >= 0 else 0)) / 2 ** (2 * m + 1)
+         for k in range(1, half + 1)]
+    w = np.zeros(n)
+    for k, ck in enumerate(c, start=1):
+        w[half + k] = ck
+        w[half - k] = -ck
+    return w
+
+
+class HoloborodkoDifferentiator:
+    """Smooth noise-robust derivative of a vector signal from its last N samples.
+
+    Feed samples with their timestamps; :meth:`update` returns the derivative estimate,
+    which describes the signal ``delay_samples`` samples ago. The sample spacing is taken as
+    the mean interval over the window, so a jittery camera clock is tolerated. Until N
+    samples have arrived the window is padded with the first sample (a robot at rest).
+    """
+
+    def __init__(self, n: int = 5, size: int = 1) -> None:
+        self.n = n
+        self.weights = holoborodko_coefficients(n)
+        self.delay_samples = (n - 1) / 2
+        self.size = size
+        self._t: deque[float] = deque(maxlen=n)
+        self._x: deque[np.ndarray] = deque(maxlen=n)
+
+    def reset(self, t: float, x: np.ndarray) -> None:
+        """Start afresh from one sample, as if the signal had been constant before it."""
+        x = np.asarray(x, dtype=np.float64).reshape(self.size)
+        self._t.clear()
+        self._x.clear()
+        self._t.append(float(t))
+        self._x.append(x)
+
+    def update(self, t: float, x: np.ndarray) -> np.ndarray:
+        """Add a sample; return d/dt of the signal at the window's centre."""
+        if not self._x:
+            self.reset(t, x)
+            return np.zeros(self.size)
+        self._t.append(float(t))
+        self._x.append(np.asarray(x, dtype=np.float64).reshape(self.size))
+        count = len(self._x)
+        if count < 2:
+            return np.zeros(self.size)
+        h = (self._t[-1] - self._t[0]) / (count - 1)
+        if h <= 0:
+            return np.zeros(self.size)
+        window = np.empty((self.n, self.size))
+        window[self.n - count :] = np.asarray(self._x)
+        window[: self.n - count] = self._x[0]
+        return self.weights @ window / h
+
+
+class LowPass:
+    """First-order low-pass filter: y += dt / (tau + dt) * (x - y), starting at the first sample."""
+
+    def __init__(self, time_constant: float) -> None:
+        if time_constant < 0:
+            raise ValueError(f"time_constant must be >= 0 s, got {time_constant}")
+        self.time_constant = time_constant
+        self.value: float | None = None
+        self._t: float | None = None
+
+    def reset(self, t: float, x: float) -> None:
+        self.value, self._t = float(x), float(t)
+
+    def update(self, t: float, x: float) -> float:
+        if self.value is None or self._t is None:
+            self.reset(t, x)
+            return float(x)
+        dt = max(0.0, t - self._t)
+        alpha = 1.0 if self.time_constant == 0 else dt / (self.time_constant + dt)
+        self.value += alpha * (float(x) - self.value)
+        self._t = float(t)
+        return self.value
+
+
+@dataclass
+class OutlierFilter:
+    """Rejects pose samples that cannot be the robot: below the floor, or jumping too far
+    from the last accepted pose in one sample. After ``relock_after`` rejections in a row
+    the next sample is accepted, so a filter never stays locked on an old pose.
+    """
+
+    min_z: float = -0.05  # m, a tracked point this far under the floor is a bad detection
+    max_jump: float = 0.15  # m between consecutive accepted samples
+    max_rotation_jump: float = math.radians(20)  # rad between consecutive accepted samples
+    relock_after: int = 5
+
+    def __post_init__(self) -> None:
+        self._last: tuple[np.ndarray, np.ndarray] | None = None
+        self._rejected_in_row = 0
+        self.rejected = 0
+
+    def reset(self, position: np.ndarray, rotation: np.ndarray) -> None:
+        self._last = (position, rotation)
+        self._rejected_in_row = 0
+        self.rejected = 0
+
+    def check(self, position: np.ndarray, rotation: np.ndarray) -> str | None:
+        """None if the sample is accepted (and becomes the reference), else the reason."""
+        reason = None
+        if position[2] < self.min_z:
+            reason = f"z {position[2]:.3f} m is below the floor"
+        elif self._last is not None and self._rejected_in_row < self.relock_after:
+            jump = float(np.linalg.norm(position - self._last[0]))
+            turn = rotation_angle_between(self._last[1], rotation)
+            if jump > self.max_jump:
+                reason = f"position jumped {jump:.3f} m"
+            elif turn > self.max_rotation_jump:
+                reason = f"orientation jumped {math.degrees(turn):.1f} deg"
+        if reason is None:
+            self._last = (position, rotation)
+            self._rejected_in_row = 0
+        else:
+            self._rejected_in_row += 1
+            self.rejected += 1
+        return reason
+
+
+# ---------------------------------------------------------------------------------------
+# The estimator and the frame
+# ---------------------------------------------------------------------------------------
+DEFAULT_DIFFERENTIATOR_LENGTH = 5
+DEFAULT_Z_TIME_CONSTANT = 0.05  # s, the low-pass on z (about 3 Hz cut-off)
+
+
+class PoseEstimator:
+    """Turns timestamped poses of the tracked point into the frame's body part (0-12).
+
+    ``update(t, position, rotation)`` takes one measurement (position (3,) m in the world
+    frame, rotation (3, 3) body-to-world), or ``None`` for both when the tag was not seen.
+    Velocities and rates come from the Holoborodko differentiator on accepted samples
+    (angles unwrapped first), z goes through the low-pass; a missing or rejected sample
+    keeps the last estimate and is counted in :attr:`gaps` / :attr:`outliers`.
+    """
+
+    def __init__(
+        self,
+        differentiator_length: int = DEFAULT_DIFFERENTIATOR_LENGTH,
+        z_time_constant: float = DEFAULT_Z_TIME_CONSTANT,
+        outlier_filter: OutlierFilter | None = None,
+    ) -> None:
+        self.differentiator = HoloborodkoDifferentiator(differentiator_length, size=6)
+        self.z_filter = LowPass(z_time_constant)
+        self.outlier_filter = outlier_filter or OutlierFilter()
+        self.body = np.zeros(13)
+        self.rpy = np.zeros(3)  # unwrapped (roll, pitch, yaw) of the last accepted sample
+        self.position = np.zeros(3)
+        self.gaps = 0
+        self.outliers = 0
+        self.last_rejection: str | None = None
+
+    def reset(self, t: float, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+        """Start from a pose at rest; returns the body part."""
+        position = np.asarray(position, dtype=np.float64)
+        self.rpy = rpy_from_matrix(rotation)
+        self.position = position.copy()
+        self.outlier_filter.reset(position, np.asarray(rotation, dtype=np.float64))
+        self.differentiator.reset(t, np.concatenate([position, self.rpy]))
+        self.z_filter.reset(t, position[2])
+        self.gaps = self.outliers = 0
+        self.last_rejection = None
+        self._write(np.zeros(6), position[2])
+        return self.body.copy()
+
+    def update(self, t: float, position: np.ndarray | None, rotation: np.ndarray | None) -> np.ndarray:
+        """Add one measurement (or None when missing); returns the body part (13,)."""
+        if position is None or rotation is None:
+            self.gaps += 1
+            return self.body.copy()
+        position = np.asarray(position, dtype=np.float64)
+        rotation = np.asarray(rotation, dtype=np.float64)
+        reason = self.outlier_filter.check(position, rotation)
+        if reason is not None:
+            self.outliers += 1
+            self.last_rejection = reason
+            return self.body.copy()
+        rpy = rpy_from_matrix(rotation)
+        # unwrap each angle against the last accepted one, so rates never see a 2*pi jump
+        self.rpy = self.rpy + (rpy - self.rpy + math.pi) % (2 * math.pi) - math.pi
+        self.position = position
+        rates = self.differentiator.update(t, np.concatenate([position, self.rpy]))
+        z = self.z_filter.update(t, position[2])
+        self._write(rates, z)
+        return self.body.copy()
+
+    def _write(self, rates: np.ndarray, z: float) -> None:
+        b = self.body
+        b[robot.OBS_VELOCITY] = rates[:3]
+        b[robot.OBS_Z] = z
+        b[robot.OBS_SIN_RPY] = np.sin(self.rpy)
+        b[robot.OBS_COS_RPY] = np.cos(self.rpy)
+        b[robot.OBS_RPY_RATE] = rates[3:]
+
+
+def body_from_truth(position: np.ndarray, rotation: np.ndarray, velocity: np.ndarray, rpy_rate: np.ndarray) -> np.ndarray:
+    """The body part (13,) built from true values (the sim's ablation without estimation)."""
+    rpy = rpy_from_matrix(rotation)
+    b = np.empty(13)
+    b[robot.OBS_VELOCITY] = velocity
+    b[robot.OBS_Z] = position[2]
+    b[robot.OBS_SIN_RPY] = np.sin(rpy)
+    b[robot.OBS_COS_RPY] = np.cos(rpy)
+    b[robot.OBS_RPY_RATE] = rpy_rate
+    return b
+
+
+def build_frame(body: np.ndarray, joint_pos: np.ndarray, joint_vel: np.ndarray) -> np.ndarray:
+    """The 29-value observation frame: body part (13,), joint angles (8,), joint speeds (8,)."""
+    frame = np.empty(robot.OBS_FRAME_SIZE)
+    frame[robot.OBS_BODY] = body
+    frame[robot.OBS_JOINT_POS] = joint_pos
+    frame[robot.OBS_JOINT_VEL] = joint_vel
+    return frame
+
+
+def yaw_of_frame(frame: np.ndarray) -> float:
+    """Yaw (rad, in [-pi, pi]) read back from a frame's sin and cos."""
+    return math.atan2(frame[robot.OBS_SIN_RPY][2], frame[robot.OBS_COS_RPY][2])
