@@ -2,9 +2,18 @@
 
 A position servo as a cascade: the position error asks for a joint speed, capped at the
 servo's top speed; a velocity loop delivers it with a torque that saturates at the
-torque limit. Each simulator realises the velocity loop with its own stable machinery
-(MuJoCo: an implicit velocity actuator with a force range; PyBullet: its velocity motor
-with a maximum force), so both obey the same two limits.
+torque limit. Each simulator realises it with its own stable machinery, so both obey the
+same two limits:
+
+- MuJoCo: the DC motor's own form of the same law, kept in C. A PD actuator
+  (stiffness ``position_gain * velocity_gain``, damping ``velocity_gain - back_emf_damping``,
+  force clamped at ``torque_limit``) plus the motor's torque-speed line as joint damping
+  ``back_emf_damping = torque_limit / speed_cap``: saturated, the servo runs at exactly the
+  cap; below saturation it is the cascade's linear law. All damping is implicit, so a 15 g
+  leg is stable at 5 ms. (An implicit *velocity* actuator is not: MuJoCo drops the implicit
+  term of a clamped actuator, and a saturated light leg then chatters at 70 rad/s.)
+- PyBullet: its velocity motor, fed the capped speed command of :meth:`velocity_command`
+  at every substep, with the torque limit as its maximum force.
 """
 
 from __future__ import annotations
@@ -34,6 +43,21 @@ class ServoModel:
             value = getattr(self, name)
             if not np.isfinite(value) or value <= 0:
                 raise ValueError(f"ServoModel.{name} must be a positive number, got {value!r}")
+        if self.velocity_gain <= self.back_emf_damping:
+            raise ValueError(
+                f"ServoModel.velocity_gain ({self.velocity_gain}) must exceed torque_limit/speed_cap "
+                f"({self.back_emf_damping:.4g} N*m*s/rad), the motor's own torque-speed slope"
+            )
+
+    @property
+    def stiffness(self) -> float:
+        """Holding stiffness below saturation, N*m/rad."""
+        return self.position_gain * self.velocity_gain
+
+    @property
+    def back_emf_damping(self) -> float:
+        """Slope of the torque-speed line, N*m*s/rad: the torque limit is used up at the speed cap."""
+        return self.torque_limit / self.speed_cap
 
     def velocity_command(self, q_target: np.ndarray, q: np.ndarray) -> np.ndarray:
         """Joint speeds (rad/s) the servos ask for, given set-points and angles (rad)."""

@@ -1,0 +1,190 @@
+"""RealAnt in MuJoCo behind the :class:`~realant_edu.sim.base.Backend` interface.
+
+Each 20 Hz control step sets the eight position actuators' ctrl to the set-points and runs
+10 physics substeps of 5 ms in one ``mj_step`` call (all in C). The servo model lives in the
+model itself (see :mod:`realant_edu.sim.servo`): torque clamped at the limit, the motor's
+torque-speed line as implicit joint damping, so a saturated joint runs at the speed cap
+and a 15 g leg stays stable.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from realant_edu import robot
+from realant_edu.sim.base import DEFAULT_FLOOR_FRICTION, PHYSICS_TIMESTEP, Backend, Measurement, StartPose
+from realant_edu.sim.mujoco_model import FOOT_RADIUS, build_mjcf
+from realant_edu.sim.servo import ServoModel
+
+SUBSTEPS = round(robot.CONTROL_DT / PHYSICS_TIMESTEP)  # 10
+SETTLE_SECONDS = {"lying": 0.2, "standing": 0.6}
+"""How long a start pose is held (set-points = start angles) before time is reset to 0."""
+START_CLEARANCE = 0.001  # m, gap between the lowest point and the floor when placed
+
+
+def rpy_rate_from_body_omega(rotation: np.ndarray, omega_body: np.ndarray) -> np.ndarray:
+    """d/dt (roll, pitch, yaw) for R = Rz(yaw) Ry(pitch) Rx(roll), from the body-frame angular velocity.
+
+    Singular at pitch = +-90 deg (the cosine is kept away from 0 there).
+    """
+    R = np.asarray(rotation, dtype=np.float64)
+    roll = math.atan2(R[2, 1], R[2, 2])
+    pitch = -math.asin(max(-1.0, min(1.0, R[2, 0])))
+    wx, wy, wz = np.asarray(omega_body, dtype=np.float64)
+    sr, cr = math.sin(roll), math.cos(roll)
+    cp = math.cos(pitch)
+    cp = math.copysign(max(abs(cp), 1e-9), cp)
+    s = sr * wy + cr * wz
+    return np.array([wx + s * math.tan(pitch), cr * wy - sr * wz, s / cp])
+
+
+def start_height(start: StartPose, joint_angles: np.ndarray) -> float:
+    """Height of the torso origin (axis plane) for a start pose: lowest point just on the floor."""
+    feet = robot.leg_points(joint_angles)
+    lowest_leg = float(np.min(feet[:, 1:, 2])) - FOOT_RADIUS  # ankle axis or foot tip, minus the capsule
+    lowest = min(-robot.JOINT_AXIS_HEIGHT, lowest_leg) if start == "lying" else lowest_leg
+    return -lowest + START_CLEARANCE
+
+
+def check_joint_vector(values: np.ndarray, what: str) -> np.ndarray:
+    """An (8,) finite float array, or a ValueError naming the value."""
+    q = np.asarray(values, dtype=np.float64)
+    if q.shape != (robot.NUM_JOINTS,) or not np.all(np.isfinite(q)):
+        raise ValueError(
+            f"{what} must be 8 finite angles in rad in the order {', '.join(robot.JOINT_NAMES)}; got {values!r}"
+        )
+    return q
+
+
+class MujocoBackend(Backend):
+    """RealAnt simulated in MuJoCo (model from :func:`~realant_edu.sim.mujoco_model.build_mjcf`).
+
+    Public: ``model`` and ``data`` (``mujoco.MjModel`` / ``MjData``), ``joint_qpos_adr`` and
+    ``joint_dof_adr`` (joint order), ``servo``. Measurements carry ground truth and, in
+    ``extra["joint_torque"]``, the actuator torques (N*m) at the end of the step.
+    """
+
+    name = "mujoco"
+    simulated = True
+
+    def __init__(self, friction: float = DEFAULT_FLOOR_FRICTION, servo: ServoModel = ServoModel(),
+                 hold_torso: bool = False) -> None:
+        import mujoco
+
+        self._mj = mujoco
+        self.servo = servo
+        self.hold_torso = hold_torso
+        self.friction = friction
+        self.model = mujoco.MjModel.from_xml_string(build_mjcf(friction, servo, hold_torso))
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        jid = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in robot.JOINT_NAMES]
+        self.joint_qpos_adr = np.array([m.jnt_qposadr[j] for j in jid])
+        self.joint_dof_adr = np.array([m.jnt_dofadr[j] for j in jid])
+        aid = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in robot.JOINT_NAMES]
+        if aid != list(range(robot.NUM_JOINTS)):
+            raise RuntimeError(f"actuators are not in joint order: {aid}")
+        self._torso = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "torso")
+        self._site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "tracked_point")
+        self._feet = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"{leg}_foot") for leg in robot.LEG_NAMES]
+        self._root_qpos = None if hold_torso else m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "root")]
+        self._root_dof = None if hold_torso else m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "root")]
+        self._target = np.zeros(robot.NUM_JOINTS)
+        self._vel6 = np.zeros(6)
+        self._t0 = 0.0
+        self.reset("lying", np.zeros(robot.NUM_JOINTS), np.random.default_rng(0))
+
+    # -- the servo model: one substep ------------------------------------------------------
+    def _substeps(self, n: int) -> None:
+        self.data.ctrl[:] = self._target
+        self._mj.mj_step(self.model, self.data, n)
+
+    # -- Backend ---------------------------------------------------------------------------
+    def reset(self, start: StartPose, joint_angles: np.ndarray, rng: np.random.Generator) -> Measurement:
+        """Place the robot at the origin facing +x in a start pose, let it settle, reset time to 0.
+
+        Deterministic: the result depends only on ``start`` and ``joint_angles`` (``rng`` is unused).
+        """
+        if start not in SETTLE_SECONDS:
+            raise ValueError(f"unknown start pose {start!r}; use 'lying' or 'standing'")
+        q = np.clip(check_joint_vector(joint_angles, "start joint angles"), robot.JOINT_LOWER, robot.JOINT_UPPER)
+        m, d, mj = self.model, self.data, self._mj
+        mj.mj_resetData(m, d)
+        d.qpos[self.joint_qpos_adr] = q
+        self._target[:] = q
+        if not self.hold_torso:
+            d.qpos[self._root_qpos:self._root_qpos + 3] = (0.0, 0.0, start_height(start, q))
+            d.qpos[self._root_qpos + 3:self._root_qpos + 7] = (1.0, 0.0, 0.0, 0.0)
+        mj.mj_forward(m, d)
+        if not self.hold_torso:
+            self._substeps(round(SETTLE_SECONDS[start] / PHYSICS_TIMESTEP))
+            self._recentre()
+        self._t0 = d.time
+        return self.measure()
+
+    def _recentre(self) -> None:
+        """Move the settled robot so its tracked point is above the origin and it faces +x."""
+        m, d, mj = self.model, self.data, self._mj
+        a = self._root_qpos
+        quat = d.qpos[a + 3:a + 7].copy()
+        R = d.xmat[self._torso].reshape(3, 3)
+        yaw = math.atan2(R[1, 0], R[0, 0])
+        unyaw = np.array([math.cos(-yaw / 2), 0.0, 0.0, math.sin(-yaw / 2)])
+        new_quat = np.zeros(4)
+        mj.mju_mulQuat(new_quat, unyaw, quat)
+        d.qpos[a + 3:a + 7] = new_quat
+        d.qvel[self._root_dof:self._root_dof + 3] = 0.0  # settled: drop what residual drift is left
+        d.qvel[self._root_dof + 3:self._root_dof + 6] = 0.0
+        mj.mj_forward(m, d)
+        offset = d.site_xpos[self._site] - d.qpos[a:a + 3]
+        d.qpos[a:a + 2] = -offset[:2]
+        d.qacc_warmstart[:] = 0.0
+        mj.mj_forward(m, d)
+
+    def step(self, joint_targets: np.ndarray) -> Measurement:
+        """Hold the set-points (8,) rad (clipped to the joint ranges) for one control period."""
+        q = check_joint_vector(joint_targets, "joint targets")
+        np.clip(q, robot.JOINT_LOWER, robot.JOINT_UPPER, out=self._target)
+        self._substeps(SUBSTEPS)
+        return self.measure()
+
+    def measure(self) -> Measurement:
+        """The current state as a Measurement (fresh arrays), without stepping."""
+        m, d = self.model, self.data
+        R = d.xmat[self._torso].reshape(3, 3).copy()
+        self._mj.mj_objectVelocity(m, d, self._mj.mjtObj.mjOBJ_SITE, self._site, self._vel6, 0)
+        if self.hold_torso:
+            rpy_rate = np.zeros(3)
+        else:
+            rpy_rate = rpy_rate_from_body_omega(R, d.qvel[self._root_dof + 3:self._root_dof + 6])
+        return Measurement(
+            time=d.time - self._t0,
+            joint_pos=d.qpos[self.joint_qpos_adr],
+            joint_vel=d.qvel[self.joint_dof_adr],
+            position=d.site_xpos[self._site].copy(),
+            rotation=R,
+            true_velocity=self._vel6[3:].copy(),
+            true_rpy_rate=rpy_rate,
+            extra={"joint_torque": self.joint_torque()},
+        )
+
+    def joint_torque(self) -> np.ndarray:
+        """Torque each servo applies to its joint now (N*m, joint order): drive minus back-EMF."""
+        d = self.data
+        return d.actuator_force + d.qfrc_damper[self.joint_dof_adr]
+
+    def foot_positions(self) -> np.ndarray:
+        """Foot tips in the world frame, (4, 3) m, leg order."""
+        return self.data.site_xpos[self._feet].copy()
+
+    def set_torso_pose(self, position: np.ndarray, rotation_wxyz: np.ndarray) -> None:
+        """Teleport the torso origin (m) and orientation (MuJoCo quaternion w, x, y, z), at rest."""
+        if self.hold_torso:
+            raise RuntimeError("set_torso_pose needs a free torso (hold_torso=False)")
+        a, v = self._root_qpos, self._root_dof
+        self.data.qpos[a:a + 3] = position
+        self.data.qpos[a + 3:a + 7] = np.asarray(rotation_wxyz) / np.linalg.norm(rotation_wxyz)
+        self.data.qvel[v:v + 6] = 0.0
+        self._mj.mj_forward(self.model, self.data)

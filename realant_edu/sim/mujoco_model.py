@@ -1,0 +1,193 @@
+"""The RealAnt MuJoCo model (MJCF), generated from the numbers in :mod:`realant_edu.robot`.
+
+The rigid parts (masses, centres of mass, inertias, collision shapes) are described once
+here, in :func:`robot_parts`, and written out as MJCF by :func:`build_mjcf`; the PyBullet
+URDF (:mod:`realant_edu.sim.pybullet_model`) is written from the same description, so the
+two simulators cannot drift apart.
+
+Frames (see ``robot-contract.md``): the torso body's origin is the torso centre on the
+plane of the joint axes (its mid-height). Each hip body sits on the hip axis, its x axis
+along the leg's diagonal; each leg body sits on the ankle axis with x along the leg.
+Positive hip = counter-clockwise about the body z axis; positive ankle = foot down (a
+rotation about the leg body's +y axis).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from realant_edu import robot
+from realant_edu.sim.base import DEFAULT_FLOOR_FRICTION, HOLD_HEIGHT, PHYSICS_TIMESTEP
+from realant_edu.sim.servo import ServoModel
+
+FOOT_RADIUS = robot.LEG_WIDTH / 2
+"""Radius of the leg's collision capsule (m); its rounded end is the foot tip."""
+
+
+@dataclass(frozen=True)
+class Part:
+    """One rigid link: mass properties in its own frame and its collision boxes/capsule."""
+
+    mass: float  # kg
+    com: tuple[float, float, float]  # centre of mass in the link frame, m
+    inertia: tuple[float, float, float]  # principal moments about the com, axes = link axes, kg*m^2
+    boxes: tuple[tuple[tuple[float, float, float], tuple[float, float, float], float], ...] = ()
+    """Collision boxes: (centre, half sizes, yaw about the link z in rad)."""
+    capsule: tuple[float, float] | None = None
+    """Collision capsule along the link x axis: (length of the cylinder from x=0, radius)."""
+
+
+def _box_inertia(mass: float, size: tuple[float, float, float]) -> tuple[float, float, float]:
+    a, b, c = size
+    return (mass * (b * b + c * c) / 12, mass * (a * a + c * c) / 12, mass * (a * a + b * b) / 12)
+
+
+def robot_parts() -> dict[str, Part]:
+    """The torso, one hip link and one leg, built from the contract's numbers.
+
+    Keys: "torso", "hip", "leg" (every leg uses the same hip and leg parts).
+    """
+    side, height = robot.TORSO_PLATE_SIDE, robot.TORSO_HEIGHT
+    quarter_turn = math.radians(45.0)  # the plates are turned 45 deg: each leg leaves from a side's middle
+    torso_centre_z = robot.TORSO_HEIGHT / 2 - robot.JOINT_AXIS_HEIGHT  # 0: axes at mid-height
+    tag_z = robot.TORSO_HEIGHT - robot.JOINT_AXIS_HEIGHT + robot.TAG_PLATE_THICKNESS / 2
+    torso = Part(
+        mass=robot.TORSO_MASS,
+        com=(0.0, 0.0, torso_centre_z),
+        inertia=_box_inertia(robot.TORSO_MASS, (side, side, height)),  # a square: yaw does not change it
+        boxes=(
+            ((0.0, 0.0, torso_centre_z), (side / 2, side / 2, height / 2), quarter_turn),
+            ((0.0, 0.0, tag_z), (robot.TAG_PLATE_SIDE / 2, robot.TAG_PLATE_SIDE / 2,
+                                 robot.TAG_PLATE_THICKNESS / 2), quarter_turn),
+        ),
+    )
+    # Hip link: the ankle servo between the hip axis and the ankle axis (its output shaft on
+    # the ankle axis), lying with its 50 mm side along the leg and its 40 mm depth vertical.
+    servo_w, servo_h, servo_d = robot.SERVO_SIZE
+    hip_size = (servo_h, servo_w, servo_d)
+    hip_centre = (robot.HIP_SEGMENT_LENGTH / 2, 0.0, 0.0)
+    hip = Part(
+        mass=robot.HIP_LINK_MASS,
+        com=hip_centre,
+        inertia=_box_inertia(robot.HIP_LINK_MASS, hip_size),
+        boxes=((hip_centre, tuple(s / 2 for s in hip_size), 0.0),),
+    )
+    # Printed leg: a rod from the ankle axis to the foot tip; its capsule's rounded end is the tip.
+    length, r, m = robot.LEG_LENGTH, FOOT_RADIUS, robot.LEG_MASS
+    leg = Part(
+        mass=m,
+        com=(length / 2, 0.0, 0.0),
+        inertia=(m * r * r / 2, m * length * length / 12 + m * r * r / 4, m * length * length / 12 + m * r * r / 4),
+        capsule=(length - r, r),
+    )
+    return {"torso": torso, "hip": hip, "leg": leg}
+
+
+def leg_mounts() -> list[tuple[str, np.ndarray, float]]:
+    """(leg name, hip axis position in the body frame (m), leg direction (rad)) per leg."""
+    out = []
+    for leg, deg in zip(robot.LEG_NAMES, robot.LEG_ANGLES_DEG):
+        phi = math.radians(deg)
+        out.append((leg, robot.HIP_AXIS_RADIUS * np.array([math.cos(phi), math.sin(phi), 0.0]), phi))
+    return out
+
+
+def torso_hold_position() -> tuple[float, float, float]:
+    """Torso origin of a torso held in the air: its tracked point at ``HOLD_HEIGHT``."""
+    return (0.0, 0.0, HOLD_HEIGHT - robot.TRACKED_POINT_HEIGHT)
+
+
+def _f(*values: float) -> str:
+    return " ".join(f"{v:.9g}" for v in values)
+
+
+def _inertial(part: Part) -> str:
+    return f'<inertial pos="{_f(*part.com)}" mass="{part.mass:.9g}" diaginertia="{_f(*part.inertia)}"/>'
+
+
+def _geoms(part: Part, prefix: str) -> list[str]:
+    lines = []
+    for i, (centre, half, yaw) in enumerate(part.boxes):
+        lines.append(f'<geom name="{prefix}_box{i}" type="box" pos="{_f(*centre)}" size="{_f(*half)}" '
+                     f'euler="0 0 {yaw:.9g}"/>')
+    if part.capsule is not None:
+        length, radius = part.capsule
+        lines.append(f'<geom name="{prefix}_capsule" type="capsule" fromto="0 0 0 {length:.9g} 0 0" '
+                     f'size="{radius:.9g}"/>')
+    return lines
+
+
+def build_mjcf(friction: float = DEFAULT_FLOOR_FRICTION, servo: ServoModel = ServoModel(),
+               hold_torso: bool = False) -> str:
+    """The MJCF text of RealAnt on a floor.
+
+    ``friction`` is the sliding friction of every contact (floor and robot geoms share it, so
+    MuJoCo's max-combination gives exactly this value). ``servo`` sets the actuators (see
+    :mod:`realant_edu.sim.servo`): one PD position actuator per joint, ctrl = the set-point in
+    rad, force clamped at ``servo.torque_limit``, and the motor's torque-speed line as joint
+    damping, so the speed cap holds with the substeps running in C.
+    ``hold_torso`` welds the torso to the world (no free joint), level and facing +x, with
+    its tracked point at ``HOLD_HEIGHT``.
+    """
+    if not (np.isfinite(friction) and friction > 0):
+        raise ValueError(f"floor friction must be a positive number, got {friction!r}")
+    parts = robot_parts()
+    torso, hip, leg = parts["torso"], parts["hip"], parts["leg"]
+    lines = [
+        '<mujoco model="realant">',
+        '  <compiler angle="radian" autolimits="true"/>',
+        f'  <option timestep="{PHYSICS_TIMESTEP:.9g}" integrator="implicitfast"/>',
+        '  <visual><global offwidth="1280" offheight="720"/></visual>',
+        "  <default>",
+        f'    <geom friction="{friction:.9g} 0.005 0.0001" rgba="0.85 0.85 0.88 1"/>',
+        f'    <joint damping="{servo.back_emf_damping:.9g}"/>',
+        "  </default>",
+        "  <asset>",
+        '    <texture name="grid" type="2d" builtin="checker" rgb1="0.2 0.3 0.4" rgb2="0.1 0.15 0.2" '
+        'width="512" height="512"/>',
+        '    <material name="grid" texture="grid" texrepeat="8 8" reflectance="0.1"/>',
+        "  </asset>",
+        "  <worldbody>",
+        '    <light name="sun" pos="0 0 3" dir="0 0 -1" directional="true"/>',
+        '    <geom name="floor" type="plane" size="0 0 0.05" material="grid"/>',
+    ]
+    if hold_torso:
+        lines.append(f'    <body name="torso" pos="{_f(*torso_hold_position())}">')
+    else:
+        lines.append(f'    <body name="torso" pos="0 0 {robot.JOINT_AXIS_HEIGHT:.9g}">')
+        lines.append('      <freejoint name="root"/>')
+        lines.append('      <camera name="track" mode="trackcom" pos="0.6 -0.6 0.4" xyaxes="1 1 0 -0.4 0.4 1"/>')
+    lines.append("      " + _inertial(torso))
+    lines += ["      " + g for g in _geoms(torso, "torso")]
+    lines.append(f'      <site name="tracked_point" pos="0 0 {robot.TRACKED_POINT_HEIGHT:.9g}" size="0.005" '
+                 'rgba="1 0.2 0.2 1"/>')
+    lo, hi = robot.JOINT_LOWER, robot.JOINT_UPPER
+    for k, (name, pos, phi) in enumerate(leg_mounts()):
+        hip_j, ankle_j = 2 * k, 2 * k + 1
+        lines += [
+            f'      <body name="{name}_hip" pos="{_f(*pos)}" euler="0 0 {phi:.9g}">',
+            f'        <joint name="{robot.JOINT_NAMES[hip_j]}" type="hinge" axis="0 0 1" '
+            f'range="{_f(lo[hip_j], hi[hip_j])}"/>',
+            "        " + _inertial(hip),
+            *("        " + g for g in _geoms(hip, f"{name}_hip")),
+            f'        <body name="{name}_leg" pos="{robot.HIP_SEGMENT_LENGTH:.9g} 0 0">',
+            f'          <joint name="{robot.JOINT_NAMES[ankle_j]}" type="hinge" axis="0 1 0" '
+            f'range="{_f(lo[ankle_j], hi[ankle_j])}"/>',
+            "          " + _inertial(leg),
+            *("          " + g for g in _geoms(leg, f"{name}_leg")),
+            f'          <site name="{name}_foot" pos="{robot.LEG_LENGTH:.9g} 0 0" size="0.004" rgba="0.2 1 0.2 1"/>',
+            "        </body>",
+            "      </body>",
+        ]
+    lines += ["    </body>", "  </worldbody>", "  <actuator>"]
+    for j, name in enumerate(robot.JOINT_NAMES):
+        lines.append(
+            f'    <position name="{name}" joint="{name}" kp="{servo.stiffness:.9g}" '
+            f'kv="{servo.velocity_gain - servo.back_emf_damping:.9g}" ctrlrange="{_f(lo[j], hi[j])}" '
+            f'forcerange="{_f(-servo.torque_limit, servo.torque_limit)}"/>'
+        )
+    lines += ["  </actuator>", "</mujoco>", ""]
+    return "\n".join(lines)
