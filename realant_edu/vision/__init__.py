@@ -1,1 +1,17 @@
-"""vision"""
+"""The robot's eye: printed tags and boards, camera calibration, the pose tracker, a synthetic
+camera, and the pose process that publishes poses over ZeroMQ.
+
+Modules (heavy imports such as OpenCV happen inside functions, so importing this package is free):
+
+- :mod:`~realant_edu.vision.boards`: dictionary, IDs, sizes and gaps of every printed board
+- :mod:`~realant_edu.vision.printing`: true-scale PDFs with a ruler (`realant tags`)
+- :mod:`~realant_edu.vision.calibration`: :class:`CameraCalibration`, calibration from views
+- :mod:`~realant_edu.vision.tracker`: :class:`PoseTracker` -> :class:`PoseSample`
+- :mod:`~realant_edu.vision.pipeline`: tracker + the estimator -> the observation's body part
+- :mod:`~realant_edu.vision.synthetic`: :class:`SyntheticCamera` (pose -> 1280x720 image)
+- :mod:`~realant_edu.vision.capture`: frames from a camera, a video, a folder or the synthetic camera
+- :mod:`~realant_edu.vision.latency`: measured latency -> the env's ``latency_steps``
+- :mod:`~realant_edu.vision.pose_stream`: the pose process and its message format
+
+See docs/tracking.md for the set-up, the message format and how to measure a webcam's latency.
+"""
