@@ -1,0 +1,272 @@
+"""Instructor tools on top of nbgrader, offline and without JupyterHub.
+
+Each lesson notebook is one nbgrader assignment named after it (``02_servo_control``).
+The tools build a throw-away nbgrader course directory (``source/``, ``release/``,
+``submitted/``, ``autograded/``, a gradebook database) and run nbgrader's own converters in
+it: ``GenerateAssignment`` to make student versions, ``Autograde`` to grade submissions,
+and nbgrader's ``Validator`` to validate a notebook.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+import shutil
+import sys
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterable
+
+DEFAULT_CELL_TIMEOUT = 300
+COURSE_ID = "realant"
+
+
+def notebooks_dir() -> Path:
+    """The course's notebooks/ folder (next to the package in a source checkout)."""
+    here = Path(__file__).resolve().parents[2] / "notebooks"
+    if not here.is_dir():
+        raise FileNotFoundError(
+            f"no notebooks/ folder at {here}: the course tools run from a source checkout of realant_edu "
+            "(git clone, then `bash scripts/setup.sh`)"
+        )
+    return here
+
+
+def lesson_notebooks(folder: Path | None = None, lessons: Iterable[str] | None = None) -> list[Path]:
+    """The lesson notebooks (``NN_name.ipynb``) in ``folder``, optionally only some lessons
+    (given as ``"02"`` or ``"02_servo_control"``)."""
+    folder = Path(folder) if folder is not None else notebooks_dir()
+    found = sorted(folder.glob("[0-9][0-9]_*.ipynb"))
+    if lessons:
+        wanted = list(lessons)
+        picked = [p for p in found if any(p.stem == w or p.stem[:2] == w for w in wanted)]
+        missing = [w for w in wanted if not any(p.stem == w or p.stem[:2] == w for p in found)]
+        if missing:
+            raise FileNotFoundError(f"no lesson notebook for {missing} in {folder}; "
+                                    f"lessons are {[p.stem for p in found]}")
+        return picked
+    return found
+
+
+def _tools_on_path() -> None:
+    """nbgrader runs helper programs (alembic) by name: put this Python's bin folder first on
+    PATH, so the tools work from an unactivated virtual environment too."""
+    bindir = str(Path(sys.executable).parent)
+    parts = os.environ.get("PATH", "").split(os.pathsep)
+    if bindir not in parts:
+        os.environ["PATH"] = os.pathsep.join([bindir, *parts])
+
+
+def _config(root: Path, timeout: int):
+    from traitlets.config import Config
+
+    c = Config()
+    c.CourseDirectory.root = str(root)
+    c.CourseDirectory.course_id = COURSE_ID
+    c.CourseDirectory.db_url = f"sqlite:///{root / 'gradebook.db'}"
+    c.Execute.timeout = timeout
+    c.ExecutePreprocessor.timeout = timeout
+    c.ClearSolutions.enforce_metadata = True
+    return c
+
+
+def _run(app) -> None:
+    """Run an nbgrader converter and raise with its log when it fails."""
+    import io
+    import logging
+
+    from nbgrader.converters.base import NbGraderException
+
+    buf = io.StringIO()
+    handler = logging.StreamHandler(buf)
+    handler.setLevel(logging.WARNING)
+    app.log.addHandler(handler)
+    try:
+        app.start()
+    except NbGraderException:
+        raise RuntimeError(f"nbgrader {type(app).__name__} failed:\n{buf.getvalue()}") from None
+    finally:
+        app.log.removeHandler(handler)
+
+
+def _generate(root: Path, notebook: Path, timeout: int) -> Path:
+    from nbgrader.converters import GenerateAssignment
+    from nbgrader.coursedir import CourseDirectory
+
+    _tools_on_path()
+    assignment = notebook.stem
+    src = root / "source" / assignment
+    src.mkdir(parents=True, exist_ok=True)
+    shutil.copy2(notebook, src / notebook.name)
+    config = _config(root, timeout)
+    coursedir = CourseDirectory(config=config)
+    coursedir.assignment_id = assignment
+    app = GenerateAssignment(coursedir=coursedir, config=config)
+    app.force = True
+    app.create_assignment = True
+    _run(app)
+    return root / "release" / assignment / notebook.name
+
+
+def release(out_dir: Path, folder: Path | None = None, lessons: Iterable[str] | None = None,
+            timeout: int = DEFAULT_CELL_TIMEOUT) -> list[Path]:
+    """Write the student version of each lesson notebook (solutions and hidden tests removed,
+    outputs cleared, checksums added) to ``out_dir``; return their paths."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = []
+    with tempfile.TemporaryDirectory(prefix="realant-course-") as tmp:
+        root = Path(tmp)
+        for nb in lesson_notebooks(folder, lessons):
+            student = _generate(root, nb, timeout)
+            target = out_dir / nb.name
+            shutil.copy2(student, target)
+            written.append(target)
+    return written
+
+
+@dataclass
+class Score:
+    """One student's autograded score on one lesson."""
+
+    student: str
+    lesson: str
+    score: float
+    max_score: float
+    failed_tests: list[str]
+
+
+def _find_submissions(submissions: Path, stems: set[str]) -> list[tuple[str, str, Path]]:
+    """(student, lesson, path) for each submitted notebook, in either layout:
+    ``STUDENT/NN_name.ipynb`` or ``STUDENT/NN_name/NN_name.ipynb`` (nbgrader's)."""
+    found = []
+    if not submissions.is_dir():
+        raise FileNotFoundError(f"submissions folder {submissions} does not exist")
+    for student_dir in sorted(p for p in submissions.iterdir() if p.is_dir()):
+        for path in sorted(student_dir.rglob("*.ipynb")):
+            if ".ipynb_checkpoints" in path.parts:
+                continue
+            if path.stem in stems:
+                found.append((student_dir.name, path.stem, path))
+    return found
+
+
+def grade(submissions: Path, csv_path: Path | None = None, folder: Path | None = None,
+          timeout: int = DEFAULT_CELL_TIMEOUT, keep: Path | None = None) -> list[Score]:
+    """Autograde every submission under ``submissions`` (one folder per student) with
+    nbgrader, against the source notebooks in ``folder``; write a CSV of scores.
+
+    Hidden tests are restored from the sources before grading (nbgrader does this: the
+    test cells of a submission are overwritten by the instructor's). ``keep`` names a folder
+    to keep nbgrader's course directory in (autograded notebooks, gradebook).
+    """
+    from nbgrader.api import Gradebook, MissingEntry
+    from nbgrader.converters import Autograde
+    from nbgrader.coursedir import CourseDirectory
+
+    sources = {p.stem: p for p in lesson_notebooks(folder)}
+    subs = _find_submissions(Path(submissions), set(sources))
+    if not subs:
+        raise FileNotFoundError(
+            f"no submitted lesson notebooks under {submissions}: expected STUDENT/NN_name.ipynb "
+            f"with names among {sorted(sources)}"
+        )
+    tmp = tempfile.TemporaryDirectory(prefix="realant-grade-")
+    root = Path(keep) if keep else Path(tmp.name)
+    root.mkdir(parents=True, exist_ok=True)
+    scores: list[Score] = []
+    try:
+        for lesson in sorted({lesson for _, lesson, _ in subs}):
+            _generate(root, sources[lesson], timeout)
+        for student, lesson, path in subs:
+            dest = root / "submitted" / student / lesson
+            dest.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(path, dest / f"{lesson}.ipynb")
+            config = _config(root, timeout)
+            coursedir = CourseDirectory(config=config)
+            coursedir.assignment_id = lesson
+            coursedir.student_id = student
+            app = Autograde(coursedir=coursedir, config=config)
+            app.force = True
+            app.create_student = True
+            _run(app)
+        with Gradebook(f"sqlite:///{root / 'gradebook.db'}", COURSE_ID) as gb:
+            for student, lesson, _ in subs:
+                try:
+                    sub = gb.find_submission_notebook(lesson, lesson, student)
+                except MissingEntry:
+                    scores.append(Score(student, lesson, 0.0, 0.0, ["(not graded: see the log)"]))
+                    continue
+                failed = [g.name for g in sub.grades if g.auto_score is not None and g.auto_score < g.max_score]
+                scores.append(Score(student, lesson, float(sub.score), float(sub.max_score), sorted(failed)))
+    finally:
+        tmp.cleanup()
+    if csv_path is not None:
+        write_csv(scores, Path(csv_path))
+    return scores
+
+
+def write_csv(scores: list[Score], path: Path) -> None:
+    """One row per student and lesson: student, lesson, score, max_score, failed_tests."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["student", "lesson", "score", "max_score", "failed_tests"])
+        for s in scores:
+            w.writerow([s.student, s.lesson, f"{s.score:g}", f"{s.max_score:g}", " ".join(s.failed_tests)])
+
+
+def validate(notebook: Path, invert: bool = False, timeout: int = DEFAULT_CELL_TIMEOUT):
+    """nbgrader's validation of one notebook: returns (results, executed notebook).
+
+    ``results`` is nbgrader's dict: empty when the notebook passes (or, with ``invert``,
+    when no test passes); else it has ``failed`` (or ``passed``) / ``changed`` entries.
+    """
+    from traitlets.config import Config
+    from nbgrader.validator import Validator
+
+    class _Keeping(Validator):
+        executed = None
+
+        def _preprocess(self, nb):
+            nb = super()._preprocess(nb)
+            self.executed = nb
+            return nb
+
+    c = Config()
+    c.Execute.timeout = timeout
+    c.Validator.invert = invert
+    v = _Keeping(config=c)
+    results = v.validate(str(Path(notebook).resolve()))
+    return results, v.executed
+
+
+def execute(notebook: Path, timeout: int = DEFAULT_CELL_TIMEOUT, env: dict | None = None):
+    """Run a notebook top to bottom with nbclient in its own folder; return the executed notebook."""
+    import nbformat
+    from nbclient import NotebookClient
+
+    nb = nbformat.read(str(notebook), as_version=4)
+    old = {k: os.environ.get(k) for k in (env or {})}
+    os.environ.update(env or {})
+    try:
+        NotebookClient(nb, timeout=timeout, kernel_name="python3",
+                       resources={"metadata": {"path": str(Path(notebook).parent)}}).execute()
+    finally:
+        for k, v in old.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+    return nb
+
+
+def errors_in(nb) -> list[str]:
+    """Error outputs of an executed notebook, as 'cell N: Name: value' lines."""
+    out = []
+    for i, cell in enumerate(nb.cells):
+        for o in cell.get("outputs", []):
+            if o.get("output_type") == "error":
+                out.append(f"cell {i}: {o.get('ename')}: {o.get('evalue')}")
+    return out
