@@ -1,0 +1,229 @@
+"""ZeroMQ plumbing shared by the runtime's processes: addresses, sockets, CURVE, receiving.
+
+Every process BINDS its own sockets (the control process its telemetry PUB and command
+SUB, the pose process its PUB, the rollout server its REP and status PUB) and connects to
+the others' by address, so moving a process to another machine is a change of address.
+
+Security: on loopback no authentication is needed. For anything beyond localhost give
+every process the same key folder (:func:`make_keys`): servers then speak CURVE with the
+server key and accept only clients whose public key is in ``<keys>/clients/``.
+"""
+
+from __future__ import annotations
+
+import logging
+import socket as pysocket
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+from typing import Any
+
+import zmq
+
+from realant_edu.runtime import messages
+
+log = logging.getLogger("realant.runtime")
+
+# The default ports, defined once (a clash: pass other addresses).
+PORT_CONTROL_PUB = 5561
+PORT_CONTROL_SUB = 5562
+PORT_POSE_PUB = 5563
+PORT_ROLLOUT_REP = 5555
+PORT_ROLLOUT_PUB = 5564
+
+
+@dataclass(frozen=True)
+class Addresses:
+    """Where each process's sockets are. Bind side and connect side use the same strings;
+    ``tcp://*:5555`` on a bind side is written ``tcp://robot-laptop:5555`` on a connect side.
+    """
+
+    control_pub: str = f"tcp://127.0.0.1:{PORT_CONTROL_PUB}"
+    """control process: telemetry, faults, status (PUB, bound by control)"""
+    control_sub: str = f"tcp://127.0.0.1:{PORT_CONTROL_SUB}"
+    """control process: commands in (SUB, bound by control)"""
+    pose_pub: str = f"tcp://127.0.0.1:{PORT_POSE_PUB}"
+    """pose process: poses and status (PUB, bound by pose)"""
+    rollout_rep: str = f"tcp://127.0.0.1:{PORT_ROLLOUT_REP}"
+    """rollout server: episode requests (REP, bound by rollout)"""
+    rollout_pub: str = f"tcp://127.0.0.1:{PORT_ROLLOUT_PUB}"
+    """rollout server: status and episode progress (PUB, bound by rollout)"""
+
+    def to_dict(self) -> dict[str, str]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict[str, str]) -> "Addresses":
+        names = {f.name for f in fields(cls)}
+        unknown = set(d) - names
+        if unknown:
+            raise ValueError(f"unknown address names {sorted(unknown)}; names are {sorted(names)}")
+        return cls(**d)
+
+    @classmethod
+    def free_loopback(cls) -> "Addresses":
+        """Five free loopback ports (tests, and a second robot on one machine)."""
+        return cls(*(f"tcp://127.0.0.1:{p}" for p in free_ports(5)))
+
+    def as_args(self) -> list[str]:
+        """Command-line options that give a child process these addresses."""
+        out: list[str] = []
+        for k, v in self.to_dict().items():
+            out += [f"--{k.replace('_', '-')}", v]
+        return out
+
+
+def add_address_arguments(parser, defaults: Addresses = Addresses()) -> None:
+    """Add ``--control-pub`` ... ``--rollout-pub`` and ``--keys`` options to a parser."""
+    g = parser.add_argument_group("addresses (ZeroMQ endpoints; another machine: tcp://HOST:PORT)")
+    for f in fields(Addresses):
+        g.add_argument(f"--{f.name.replace('_', '-')}", dest=f.name, default=getattr(defaults, f.name),
+                       help=f"(default {getattr(defaults, f.name)})")
+    g.add_argument("--keys", default=None, help="CURVE key folder (realant robot keys DIR); needed beyond localhost")
+
+
+def addresses_from_args(args) -> Addresses:
+    return Addresses(**{f.name: getattr(args, f.name) for f in fields(Addresses)})
+
+
+def free_ports(n: int) -> list[int]:
+    """n distinct free TCP ports on loopback (held open together so they differ)."""
+    socks = [pysocket.socket() for _ in range(n)]
+    try:
+        for s in socks:
+            s.bind(("127.0.0.1", 0))
+        return [s.getsockname()[1] for s in socks]
+    finally:
+        for s in socks:
+            s.close()
+
+
+def bind_address(address: str) -> str:
+    """The address to bind: the same, except a host that is not loopback binds all interfaces."""
+    if address.startswith("tcp://"):
+        host, _, port = address[6:].rpartition(":")
+        if host not in ("127.0.0.1", "localhost", "*", "0.0.0.0"):
+            return f"tcp://*:{port}"
+        if host == "localhost":
+            return f"tcp://127.0.0.1:{port}"
+    return address
+
+
+# ---------------------------------------------------------------------------------------
+# CURVE
+# ---------------------------------------------------------------------------------------
+def make_keys(folder: str | Path) -> Path:
+    """Create a CURVE key folder: server and client certificates, the client authorised."""
+    import zmq.auth
+
+    folder = Path(folder)
+    (folder / "clients").mkdir(parents=True, exist_ok=True)
+    zmq.auth.create_certificates(folder, "server")
+    pub, _ = zmq.auth.create_certificates(folder, "client")
+    (folder / "clients" / "client.key").write_text(Path(pub).read_text())
+    return folder
+
+
+class Security:
+    """CURVE keys of one process, or none (plain loopback)."""
+
+    def __init__(self, keys: str | Path | None, context: zmq.Context) -> None:
+        self.folder = Path(keys) if keys else None
+        self._auth = None
+        if self.folder is None:
+            return
+        import zmq.auth
+        from zmq.auth.thread import ThreadAuthenticator
+
+        for name in ("server.key", "server.key_secret", "client.key_secret"):
+            if not (self.folder / name).exists():
+                raise FileNotFoundError(
+                    f"CURVE key folder {self.folder} has no {name}: make one with `realant robot keys {self.folder}`"
+                )
+        self.server_public, self.server_secret = zmq.auth.load_certificate(self.folder / "server.key_secret")
+        self.client_public, self.client_secret = zmq.auth.load_certificate(self.folder / "client.key_secret")
+        self._auth = ThreadAuthenticator(context)
+        self._auth.start()
+        self._auth.configure_curve(domain="*", location=str(self.folder / "clients"))
+
+    def server(self, sock: zmq.Socket) -> None:
+        if self.folder is not None:
+            sock.curve_secretkey, sock.curve_publickey, sock.curve_server = self.server_secret, self.server_public, True
+
+    def client(self, sock: zmq.Socket) -> None:
+        if self.folder is not None:
+            sock.curve_secretkey, sock.curve_publickey = self.client_secret, self.client_public
+            sock.curve_serverkey = self.server_public
+
+    def close(self) -> None:
+        if self._auth is not None:
+            self._auth.stop()
+            self._auth = None
+
+
+def open_socket(context: zmq.Context, kind: int, address: str, bind: bool, security: Security | None = None,
+                subscribe: tuple[str, ...] = ()) -> zmq.Socket:
+    """A socket bound (server side, CURVE server) or connected (client side) to ``address``."""
+    sock = context.socket(kind)
+    sock.setsockopt(zmq.LINGER, 0)
+    sock.setsockopt(zmq.MAXMSGSIZE, messages.HARD_MAX_BYTES)
+    if kind in (zmq.SUB, zmq.PUB):
+        sock.setsockopt(zmq.RCVHWM if kind == zmq.SUB else zmq.SNDHWM, 100)
+    if security is not None:
+        (security.server if bind else security.client)(sock)
+    try:
+        if bind:
+            sock.bind(bind_address(address))
+        else:
+            sock.connect(address)
+    except zmq.ZMQError as e:
+        sock.close()
+        raise OSError(
+            f"cannot {'bind' if bind else 'connect'} {address}: {e}. Is another realant process using it? "
+            "Stop it (realant robot down / Ctrl-C) or pass another address."
+        ) from None
+    for topic in subscribe:
+        sock.setsockopt(zmq.SUBSCRIBE, topic.encode())
+    if kind == zmq.SUB and not subscribe:
+        sock.setsockopt(zmq.SUBSCRIBE, b"")
+    return sock
+
+
+class Receiver:
+    """Decodes what arrives on a socket; a bad message is logged, counted and skipped.
+
+    ``counters`` holds ``received`` and ``rejected`` and ``last_error``. Nothing a peer
+    sends can raise out of :meth:`recv`.
+    """
+
+    def __init__(self, sock: zmq.Socket, expect: tuple[str, ...], name: str) -> None:
+        self.sock, self.expect, self.name = sock, expect, name
+        self.counters: dict[str, Any] = {"received": 0, "rejected": 0, "last_error": ""}
+
+    def recv(self, timeout_ms: int = 0) -> tuple[str, dict[str, Any]] | None:
+        """The next good message, or None if none arrived in ``timeout_ms``."""
+        if not self.sock.poll(timeout_ms):
+            return None
+        frames = self.sock.recv_multipart(copy=True)
+        try:
+            msg = messages.decode(frames, self.expect)
+        except messages.MessageError as e:
+            self.counters["rejected"] += 1
+            self.counters["last_error"] = str(e)
+            log.warning("%s: rejected a message: %s", self.name, e)
+            return None
+        self.counters["received"] += 1
+        return msg
+
+    def drain(self) -> list[tuple[str, dict[str, Any]]]:
+        """Every good message waiting now, oldest first."""
+        out = []
+        while self.sock.poll(0):
+            msg = self.recv(0)
+            if msg is not None:
+                out.append(msg)
+        return out
+
+
+def send(sock: zmq.Socket, topic: str, **fields: Any) -> None:
+    """Encode and send one message (validated; see :func:`messages.encode`)."""
+    sock.send_multipart(messages.encode(topic, **fields))
