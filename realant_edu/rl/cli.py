@@ -1,0 +1,132 @@
+"""`realant train`, `realant eval` and `realant plot`: thin argparse shells over the library."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from pathlib import Path
+
+from realant_edu.rl.config import add_arguments, overrides
+
+
+def configure_train(parser: argparse.ArgumentParser):
+    """Arguments of `realant train`; returns its run function."""
+    from realant_edu.rl.train import ALGOS, TrainConfig
+
+    parser.add_argument("--run", type=Path, default=None,
+                        help="run folder to create (default runs/<algo>-<task>-<backend>-s<seed>)")
+    parser.add_argument("--resume", type=Path, default=None, metavar="RUN",
+                        help="continue this run folder from its last checkpoint (--episodes may raise its total)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_arguments(parser, TrainConfig, "protocol and env")
+    seen: set[str] = set()
+    notes = {}
+    for f in dataclasses.fields(ALGOS["redq"][1]):
+        defaults = {a: getattr(c(), f.name) for a, (_, c) in ALGOS.items() if hasattr(c(), f.name)}
+        if len(set(map(str, defaults.values()))) > 1:
+            notes[f.name] = "default " + ", ".join(f"{a} {v}" for a, v in defaults.items())
+    for algo, (_, cfg_cls) in ALGOS.items():
+        add_arguments(parser, cfg_cls, f"{algo} ({cfg_cls.__name__}; defaults are the papers')", seen, notes)
+    return run_train
+
+
+def run_train(args: argparse.Namespace) -> int:
+    from realant_edu.rl.train import ALGOS, Run, TrainConfig
+
+    if args.resume is not None:
+        given = {k: v for k, v in vars(args).items()
+                 if v is not None and k not in ("run", "resume", "no_progress", "episodes", "threads")}
+        if given:
+            raise SystemExit(f"--resume continues a run with its saved config; only --episodes and --threads "
+                             f"may change, got {sorted(given)}")
+        run = Run.open(args.resume, episodes=args.episodes, threads=args.threads)
+    else:
+        cfg = TrainConfig(**overrides(args, TrainConfig))
+        if cfg.algo not in ALGOS:
+            raise SystemExit(f"unknown --algo {cfg.algo!r}; choose one of {sorted(ALGOS)}")
+        agent_fields = {}
+        for _, cfg_cls in ALGOS.values():
+            agent_fields.update(overrides(args, cfg_cls))
+        path = args.run or Path("runs") / f"{cfg.algo}-{cfg.env_id or cfg.task}-{cfg.backend}-s{cfg.seed}"
+        try:
+            run = Run.create(path, cfg, agent_fields)
+        except (FileExistsError, ValueError) as err:
+            raise SystemExit(str(err)) from None
+    print(f"run folder: {run.path}")
+    try:
+        run.train(progress=not args.no_progress)
+    except KeyboardInterrupt:
+        print(f"\ninterrupted: saved at episode {run.episodes_done}; continue with "
+              f"`realant train --resume {run.path}`")
+        return 130
+    return 0
+
+
+def configure_eval(parser: argparse.ArgumentParser):
+    """Arguments of `realant eval`; returns its run function."""
+    parser.add_argument("run", type=Path, help="run folder (made by `realant train`)")
+    parser.add_argument("--episodes", type=int, default=5, help="deterministic episodes to roll out")
+    parser.add_argument("--backend", default=None, help="roll out on another backend than the run's")
+    parser.add_argument("--seed", type=int, default=1000, help="seed of the evaluation resets")
+    return run_eval
+
+
+def run_eval(args: argparse.Namespace) -> int:
+    import json
+
+    from realant_edu.rl.checkpoint import load_agent
+    from realant_edu.rl.collect import EnvCollector
+    from realant_edu.rl.config import from_dict
+    from realant_edu.rl.train import TrainConfig, _control_dt, episode_seed, make_agent, make_env
+
+    if not (args.run / "checkpoint.json").exists():
+        raise SystemExit(f"{args.run} has no checkpoint (checkpoint.json): is it a run folder made by `realant train`?")
+    saved = json.loads((args.run / "config.json").read_text())
+    cfg = from_dict(TrainConfig, saved["train"])
+    if args.backend:
+        cfg = dataclasses.replace(cfg, backend=args.backend)
+    collector = EnvCollector(make_env(cfg))
+    agent = make_agent(cfg.algo, collector.observation_space.shape[0], collector.action_space.shape[0],
+                       saved["agent"], cfg.seed)
+    try:
+        meta = load_agent(agent, args.run / "checkpoint")
+    except ValueError as err:
+        raise SystemExit(str(err)) from None
+    print(f"{args.run}: {cfg.algo} on {cfg.env_id or cfg.task} ({cfg.backend}), checkpoint after "
+          f"{meta['loop']['episodes_done']} episodes, {agent.updates} updates")
+    print(f"{'episode':>7} {'return':>9} {'distance m':>10} {'speed m/s':>9} {'yaw rad':>8}")
+    rows = []
+    for k in range(args.episodes):
+        ep = collector.collect_episode(agent, episode_seed(args.seed, k, stream=2), deterministic=True)
+        d, y = ep.info.get("true_distance", float("nan")), ep.info.get("true_yaw_turned", float("nan"))
+        rows.append((ep.ret, d, d / (len(ep) * _control_dt()), y))
+        print(f"{k:7d} {rows[-1][0]:9.3f} {d:10.3f} {rows[-1][2]:9.4f} {y:8.3f}")
+    import numpy as np
+
+    m = np.mean(rows, 0)
+    print(f"{'mean':>7} {m[0]:9.3f} {m[1]:10.3f} {m[2]:9.4f} {m[3]:8.3f}")
+    return 0
+
+
+def configure_plot(parser: argparse.ArgumentParser):
+    """Arguments of `realant plot`; returns its run function."""
+    parser.add_argument("runs", type=Path, nargs="+", help="run folders; seeds of the same algo/task/backend are pooled")
+    parser.add_argument("--out", type=Path, default=Path("learning_curves.png"), help="PNG to write (a .csv beside it)")
+    parser.add_argument("--metric", default="return", help="column to plot: return, true_distance, true_yaw_turned, ...")
+    parser.add_argument("--eval", action="store_true", help="plot the evaluation episodes (eval.csv) instead of training")
+    parser.add_argument("--title", default=None, help="figure title")
+    return run_plot
+
+
+def run_plot(args: argparse.Namespace) -> int:
+    from realant_edu.rl.plot import plot_runs
+
+    try:
+        data = plot_runs(args.runs, args.out, args.metric, "eval.csv" if args.eval else "metrics.csv", args.title)
+    except ValueError as err:
+        raise SystemExit(str(err)) from None
+    for label, c in data.items():
+        print(f"{label}: {int(c['seeds'][0])} seed(s), {len(c['episode'])} episodes, last mean {args.metric} "
+              f"{c['mean'][-1]:.3f}")
+    print(f"wrote {args.out} and {args.out.with_suffix('.csv')}")
+    return 0

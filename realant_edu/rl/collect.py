@@ -1,0 +1,91 @@
+"""Collecting episodes: the one seam between the training loop and whatever runs the robot.
+
+The loop only ever calls ``collector.collect_episode(policy, seed=...)``. ``EnvCollector``
+runs a Gymnasium env in this process; the runtime plugs in a collector that sends the
+policy's weights (``policy.actor``, a torch module) to a rollout server in another process
+and returns the same ``Episode``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import gymnasium as gym
+import numpy as np
+
+SUMMARY_KEYS = ("true_distance", "true_yaw_turned")  # ground truth the sims report in info
+
+
+class Policy(Protocol):
+    """What a collector needs from an agent (TD3, SAC and REDQ all have it)."""
+
+    def act(self, obs: np.ndarray, deterministic: bool = False) -> np.ndarray: ...
+
+
+@dataclass
+class Episode:
+    """One episode of T transitions (arrays with T rows) and a summary of its final info."""
+
+    obs: np.ndarray
+    act: np.ndarray
+    rew: np.ndarray
+    next_obs: np.ndarray
+    terminated: np.ndarray
+    truncated: np.ndarray
+    info: dict[str, float] = field(default_factory=dict)
+    """final values of SUMMARY_KEYS where the backend knows them (sims), else absent"""
+
+    def __len__(self) -> int:
+        return len(self.rew)
+
+    @property
+    def ret(self) -> float:
+        """Undiscounted return."""
+        return float(self.rew.sum())
+
+
+class Collector(Protocol):
+    """Anything that can run one episode with a policy (None = uniform random actions)."""
+
+    observation_space: gym.spaces.Box
+    action_space: gym.spaces.Box
+
+    def collect_episode(self, policy: Policy | None, seed: int, deterministic: bool = False) -> Episode:
+        """Run one episode from a reset seeded with ``seed``; random actions are seeded by it too."""
+        ...
+
+
+class EnvCollector:
+    """Collect episodes from a Gymnasium env with Box observations and actions in [-1, 1]."""
+
+    def __init__(self, env: gym.Env):
+        obs_space, act_space = env.observation_space, env.action_space
+        if not (isinstance(obs_space, gym.spaces.Box) and isinstance(act_space, gym.spaces.Box)):
+            raise ValueError(f"need Box observation and action spaces, got {obs_space} and {act_space}")
+        if not (np.all(act_space.low == -1.0) and np.all(act_space.high == 1.0)):
+            raise ValueError(f"the learners act in [-1, 1]; this env's actions are in [{act_space.low}, "
+                             f"{act_space.high}]: wrap it with gymnasium.wrappers.RescaleAction(env, -1, 1)")
+        self.env, self.observation_space, self.action_space = env, obs_space, act_space
+
+    def collect_episode(self, policy: Policy | None, seed: int, deterministic: bool = False) -> Episode:
+        """Run until terminated or truncated; store each transition with both flags."""
+        rng = np.random.default_rng(seed)
+        obs, info = self.env.reset(seed=int(seed))
+        rows: list[tuple] = []
+        done = False
+        while not done:
+            if policy is None:
+                act = rng.uniform(-1.0, 1.0, self.action_space.shape).astype(np.float32)
+            else:
+                act = np.asarray(policy.act(obs, deterministic), np.float32)
+            next_obs, rew, terminated, truncated, info = self.env.step(act)
+            rows.append((obs, act, rew, next_obs, terminated, truncated))
+            obs, done = next_obs, terminated or truncated
+        o, a, r, o2, te, tr = (np.asarray(c) for c in zip(*rows))
+        summary = {k: float(info[k]) for k in SUMMARY_KEYS if k in info}
+        return Episode(o.astype(np.float32), a.astype(np.float32), r.astype(np.float32),
+                       o2.astype(np.float32), te.astype(bool), tr.astype(bool), summary)
+
+    def close(self) -> None:
+        self.env.close()

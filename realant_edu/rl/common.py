@@ -1,0 +1,43 @@
+"""What TD3, SAC and REDQ share: the config fields every agent has, and batch conversion."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+
+@dataclass
+class AgentConfig:
+    """Fields common to every agent (paper defaults)."""
+
+    hidden: tuple[int, ...] = (256, 256, 256)
+    """widths of the hidden layers of actor and critics"""
+    dense: bool = True
+    """D2RL dense connections (the input fed to every hidden layer); --no-dense for a plain MLP"""
+    lr: float = 3e-4
+    """Adam learning rate of actor and critics"""
+    batch_size: int = 256
+    """transitions per gradient step"""
+    gamma: float = 0.99
+    """discount factor"""
+    tau: float = 0.005
+    """Polyak rate of the target networks"""
+    updates_per_episode: int = 200
+    """gradient steps in the block after each collected episode"""
+
+
+def as_tensors(batch: dict[str, np.ndarray]) -> dict[str, torch.Tensor]:
+    """NumPy batch -> torch tensors (shares memory; the buffer's sample already copied)."""
+    return {k: torch.from_numpy(v) for k, v in batch.items()}
+
+
+def adam(params, lr: float) -> torch.optim.Adam:
+    """Adam with the fused CPU kernel (measured the same or faster than foreach here)."""
+    return torch.optim.Adam(params, lr=lr, fused=True)
+
+
+def obs_tensor(obs: np.ndarray) -> torch.Tensor:
+    """One observation (obs_dim,) as a float32 batch of one."""
+    return torch.as_tensor(np.asarray(obs, np.float32)).unsqueeze(0)

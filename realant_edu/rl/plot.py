@@ -1,0 +1,88 @@
+"""Learning curves: mean and spread over seeds, against episodes and minutes of experience."""
+
+from __future__ import annotations
+
+import csv
+import json
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+
+def read_csv(path: Path) -> dict[str, np.ndarray]:
+    """A CSV log as columns of floats (empty cells are NaN)."""
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    if not rows:
+        return {}
+    return {k: np.array([float(r[k]) if r[k] != "" else np.nan for r in rows]) for k in rows[0]}
+
+
+def run_label(run: Path) -> str:
+    """'<algo> <task or env id> <backend>' from a run's config.json."""
+    try:
+        t = json.loads((run / "config.json").read_text())["train"]
+    except (OSError, KeyError, json.JSONDecodeError) as err:
+        raise ValueError(f"{run} is not a run folder ({err}); runs are made by `realant train`") from err
+    return f"{t['algo']} {t['env_id'] or t['task']} {'' if t['env_id'] else t['backend']}".strip()
+
+
+def curves(runs: list[Path], log: str = "metrics.csv", metric: str = "return") -> dict[str, dict[str, np.ndarray]]:
+    """Per label: episode, minutes, mean, min, max and seed count of ``metric``, over the
+    episodes all seeds of that label have reached."""
+    groups: dict[str, list[dict[str, np.ndarray]]] = defaultdict(list)
+    for run in runs:
+        data = read_csv(Path(run) / log)
+        if data and metric not in data:
+            raise ValueError(f"{run}/{log} has no column {metric!r}; columns are {sorted(data)}")
+        if data:
+            groups[run_label(Path(run))].append(data)
+    out = {}
+    for label, datas in groups.items():
+        n = min(len(d["episode"]) for d in datas)
+        values = np.stack([d[metric][:n] for d in datas])
+        out[label] = {"episode": datas[0]["episode"][:n], "minutes": datas[0]["minutes"][:n],
+                      "mean": values.mean(0), "min": values.min(0), "max": values.max(0),
+                      "std": values.std(0), "seeds": np.full(n, len(datas))}
+    return out
+
+
+def plot_runs(runs: list[Path], out: Path, metric: str = "return", log: str = "metrics.csv",
+              title: str | None = None) -> dict[str, dict[str, np.ndarray]]:
+    """Draw ``metric`` (mean line, min-max band over seeds) against episodes and minutes;
+    write the PNG to ``out`` and the plotted numbers to ``out`` with suffix .csv."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    data = curves(runs, log, metric)
+    if not data:
+        raise ValueError(f"no rows in {log} of {', '.join(map(str, runs))}: have the runs finished an episode?")
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
+    for label, c in data.items():
+        for ax, x in zip(axes, ("episode", "minutes")):
+            ax.plot(c[x], c["mean"], label=f"{label} ({int(c['seeds'][0])} seed{'s' * (c['seeds'][0] > 1)}, "
+                                           f"{len(c['episode'])} ep)" if x == "episode" else None)
+            ax.fill_between(c[x], c["min"], c["max"], alpha=0.25)
+    axes[0].set_xlabel("episode")
+    axes[1].set_xlabel("minutes of robot experience")
+    axes[0].set_ylabel(f"{metric} ({'evaluation' if log == 'eval.csv' else 'training'} episodes)")
+    axes[0].legend(fontsize=8)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.suptitle(title or f"{metric}: mean over seeds, band = min to max")
+    fig.tight_layout()
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    with open(out.with_suffix(".csv"), "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["label", "seeds", "episode", "minutes", f"{metric}_mean", f"{metric}_min", f"{metric}_max", f"{metric}_std"])
+        for label, c in data.items():
+            for i in range(len(c["episode"])):
+                w.writerow([label, int(c["seeds"][i]), int(c["episode"][i]), f"{c['minutes'][i]:.3f}",
+                            *(f"{c[k][i]:.5g}" for k in ("mean", "min", "max", "std"))])
+    return data

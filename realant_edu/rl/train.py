@@ -1,0 +1,257 @@
+"""The paper's training protocol, one loop for sim and robot, with run folders and resume.
+
+Protocol (RealAnt paper, section IV): ``random_episodes`` episodes of uniform random actions,
+then alternate ONE episode of collection with a block of ``updates_per_episode`` gradient
+steps at its end (the first block follows the last random episode), and every
+``eval_every`` episodes ``eval_episodes`` deterministic evaluation episodes.
+
+A run folder holds::
+
+    config.json                 the TrainConfig and the agent config
+    metrics.csv                 one row per collected episode
+    eval.csv                    one row per evaluation
+    checkpoint.safetensors/json agent, optimisers, generators, loop state (after every episode)
+    replay.npz                  the replay buffer (with the checkpoint)
+
+Ctrl-C or an exception saves the run where it stands (mid-block included) before re-raising;
+``resume`` continues it, first finishing the interrupted update block.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+import torch
+
+from realant_edu.rl.buffer import ReplayBuffer
+from realant_edu.rl.checkpoint import load_agent, save_agent
+from realant_edu.rl.collect import Collector, EnvCollector, Episode, Policy
+from realant_edu.rl.config import from_dict
+from realant_edu.rl.redq import REDQ, REDQConfig
+from realant_edu.rl.sac import SAC, SACConfig
+from realant_edu.rl.td3 import TD3, TD3Config
+
+ALGOS: dict[str, tuple[type, type]] = {"td3": (TD3, TD3Config), "sac": (SAC, SACConfig), "redq": (REDQ, REDQConfig)}
+TASKS = ("stand", "sleep", "turn", "walk")
+METRICS = ("episode", "env_steps", "minutes", "return", "true_distance", "true_yaw_turned", "update_time_s", "random")
+EVALS = ("episode", "env_steps", "minutes", "return", "true_distance", "true_yaw_turned", "true_speed")
+
+
+@dataclass
+class TrainConfig:
+    """The protocol and the env of a run."""
+
+    algo: str = "redq"
+    """learner: td3, sac or redq"""
+    task: str = "walk"
+    """RealAnt task: stand, sleep, turn or walk"""
+    backend: str = "mujoco"
+    """simulator or robot backend: mujoco, pybullet, virtual, real"""
+    env_id: str | None = None
+    """any Gymnasium id instead of a RealAnt task (e.g. Pendulum-v1, for testing)"""
+    episodes: int = 150
+    """episodes to collect in all, random ones included"""
+    random_episodes: int = 10
+    """first episodes collected with uniform random actions"""
+    eval_every: int = 10
+    """evaluate every this many collected episodes (0: never)"""
+    eval_episodes: int = 3
+    """deterministic episodes per evaluation"""
+    seed: int = 0
+    """seed of networks, replay sampling, env resets and random actions"""
+    threads: int = 2
+    """torch.set_num_threads for the updates"""
+    latency_steps: int = 2
+    """pose latency of the sim, control steps (RealAnt envs only)"""
+    xyz_noise: float = 0.01
+    """sim position noise, m (RealAnt envs only)"""
+    rpy_noise: float = 0.01
+    """sim roll/pitch/yaw noise, rad (RealAnt envs only)"""
+    replay_capacity: int = 1_000_000
+    """transitions kept in the replay buffer"""
+
+
+def make_agent(algo: str, obs_dim: int, act_dim: int, agent_cfg: dict[str, Any] | None = None, seed: int = 0):
+    """An agent by name with its config from a dict (unknown fields are errors)."""
+    if algo not in ALGOS:
+        raise ValueError(f"unknown algo {algo!r}; choose one of {sorted(ALGOS)}")
+    cls, cfg_cls = ALGOS[algo]
+    return cls(obs_dim, act_dim, from_dict(cfg_cls, agent_cfg or {}), seed=seed)
+
+
+def make_env(cfg: TrainConfig):
+    """The Gymnasium env of a run: RealAnt-<Task>-v0 with the config's backend, latency, noise."""
+    import gymnasium as gym
+
+    import realant_edu  # noqa: F401  (registers the RealAnt ids)
+
+    if cfg.env_id:
+        return gym.make(cfg.env_id)
+    if cfg.task not in TASKS:
+        raise ValueError(f"unknown task {cfg.task!r}; choose one of {TASKS}")
+    return gym.make(f"RealAnt-{cfg.task.capitalize()}-v0", backend=cfg.backend, latency_steps=cfg.latency_steps,
+                    xyz_noise=cfg.xyz_noise, rpy_noise=cfg.rpy_noise)
+
+
+def episode_seed(seed: int, episode: int, stream: int = 0) -> int:
+    """A reset seed for episode ``episode`` of run ``seed`` (stream 1: evaluation episodes)."""
+    return int(np.random.SeedSequence([seed, stream, episode]).generate_state(1)[0])
+
+
+def evaluate(collector: Collector, policy: Policy, n: int, seed: int) -> dict[str, float]:
+    """Mean return and true distance / yaw of n deterministic episodes (fixed reset seeds)."""
+    eps = [collector.collect_episode(policy, episode_seed(seed, k, stream=1), deterministic=True) for k in range(n)]
+    out = {"return": float(np.mean([e.ret for e in eps]))}
+    for key in ("true_distance", "true_yaw_turned"):
+        if all(key in e.info for e in eps):
+            out[key] = float(np.mean([e.info[key] for e in eps]))
+    if "true_distance" in out:
+        out["true_speed"] = out["true_distance"] / (len(eps[0]) * _control_dt())
+    return out
+
+
+def _control_dt() -> float:
+    from realant_edu import robot
+
+    return robot.CONTROL_DT
+
+
+class Run:
+    """A run folder: config, CSV logs, checkpoint and replay buffer, and the loop over them."""
+
+    def __init__(self, path: Path, cfg: TrainConfig, agent_cfg: dict[str, Any], collector: Collector | None = None):
+        self.path, self.cfg = Path(path), cfg
+        torch.set_num_threads(cfg.threads)
+        self.collector = collector or EnvCollector(make_env(cfg))
+        obs_dim = self.collector.observation_space.shape[0]
+        act_dim = self.collector.action_space.shape[0]
+        self.agent = make_agent(cfg.algo, obs_dim, act_dim, agent_cfg, cfg.seed)
+        self.agent_cfg = dataclasses.asdict(self.agent.cfg)
+        self.buffer = ReplayBuffer(obs_dim, act_dim, cfg.replay_capacity)
+        self.rng = np.random.default_rng(cfg.seed)  # replay sampling
+        self.episodes_done, self.env_steps, self.pending_updates = 0, 0, 0
+        self.pending_row: dict[str, Any] | None = None
+
+    # -- creating and reopening ------------------------------------------------------------
+    @classmethod
+    def create(cls, path: str | Path, cfg: TrainConfig, agent_cfg: dict[str, Any] | None = None,
+               collector: Collector | None = None) -> "Run":
+        """A new run in ``path``, which must not exist yet (no silent overwrite)."""
+        path = Path(path)
+        if path.exists():
+            raise FileExistsError(f"run folder {path} already exists: resume it with --resume {path}, "
+                                  "or pick another --run name")
+        run = cls(path, cfg, agent_cfg or {}, collector)
+        path.mkdir(parents=True)
+        (path / "config.json").write_text(json.dumps({"train": dataclasses.asdict(cfg), "agent": run.agent_cfg}, indent=1))
+        for name, cols in (("metrics.csv", METRICS), ("eval.csv", EVALS)):
+            with open(path / name, "w", newline="") as f:
+                csv.writer(f).writerow(cols)
+        return run
+
+    @classmethod
+    def open(cls, path: str | Path, episodes: int | None = None, collector: Collector | None = None,
+             threads: int | None = None) -> "Run":
+        """Reopen a run folder at its last checkpoint (optionally with a new episode total)."""
+        path = Path(path)
+        if not (path / "config.json").exists():
+            raise FileNotFoundError(f"{path} is not a run folder (no config.json); runs are made by `realant train`")
+        saved = json.loads((path / "config.json").read_text())
+        cfg = from_dict(TrainConfig, saved["train"])
+        if episodes is not None:
+            cfg = dataclasses.replace(cfg, episodes=episodes)
+        if threads is not None:
+            cfg = dataclasses.replace(cfg, threads=threads)
+        run = cls(path, cfg, saved["agent"], collector)
+        if (path / "checkpoint.json").exists():
+            meta = load_agent(run.agent, path / "checkpoint")
+            loop = meta["loop"]
+            run.buffer = ReplayBuffer.load(path / "replay.npz")
+            run.rng.bit_generator.state = loop["rng"]
+            run.episodes_done, run.env_steps = loop["episodes_done"], loop["env_steps"]
+            run.pending_updates, run.pending_row = loop["pending_updates"], loop["pending_row"]
+        run._trim_logs()
+        return run
+
+    def _trim_logs(self) -> None:
+        """Drop log rows written after the checkpoint (a crash between the two)."""
+        for name, limit in (("metrics.csv", self.episodes_done - (self.pending_row is not None)),
+                            ("eval.csv", self.episodes_done)):
+            with open(self.path / name, newline="") as f:
+                rows = list(csv.reader(f))
+            keep = [rows[0]] + [r for r in rows[1:] if int(r[0]) <= limit]
+            with open(self.path / name, "w", newline="") as f:
+                csv.writer(f).writerows(keep)
+
+    def save(self) -> None:
+        """Checkpoint agent, buffer and loop state (atomically; last one wins)."""
+        loop = {"episodes_done": self.episodes_done, "env_steps": self.env_steps, "rng": self.rng.bit_generator.state,
+                "pending_updates": self.pending_updates, "pending_row": self.pending_row}
+        tmp = self.path / "replay.tmp.npz"
+        self.buffer.save(tmp)
+        tmp.replace(self.path / "replay.npz")
+        save_agent(self.agent, self.path / "checkpoint", self.cfg.algo, self.agent_cfg, {"loop": loop})
+
+    def _log(self, name: str, cols: tuple[str, ...], row: dict[str, Any]) -> None:
+        with open(self.path / name, "a", newline="") as f:
+            csv.writer(f).writerow([row.get(c, "") for c in cols])
+
+    # -- the protocol ------------------------------------------------------------------------
+    def train(self, progress: bool = True, on_episode: Callable[[dict[str, Any]], None] | None = None) -> None:
+        """Run the protocol up to ``cfg.episodes``; on any interruption save, then re-raise."""
+        from tqdm import tqdm
+
+        cfg, n_updates = self.cfg, self.agent.cfg.updates_per_episode
+        bar = tqdm(total=cfg.episodes, initial=self.episodes_done, disable=not progress, unit="ep",
+                   desc=f"{cfg.algo} {cfg.env_id or cfg.task}")
+        try:
+            while self.episodes_done < cfg.episodes or self.pending_updates:
+                if not self.pending_updates:
+                    random = self.episodes_done < cfg.random_episodes
+                    ep = self.collector.collect_episode(None if random else self.agent,
+                                                        episode_seed(cfg.seed, self.episodes_done))
+                    self._store(ep)
+                    self.episodes_done += 1
+                    self.pending_row = {"episode": self.episodes_done, "env_steps": self.env_steps,
+                                        "minutes": self.env_steps * _control_dt() / 60, "return": ep.ret,
+                                        "random": int(random), "update_time_s": 0.0, **ep.info}
+                    if self.episodes_done >= cfg.random_episodes and len(self.buffer) >= 1:
+                        self.pending_updates = n_updates
+                t0 = time.perf_counter()
+                while self.pending_updates:
+                    self.agent.update(self.buffer.sample(self.agent.cfg.batch_size, self.rng))
+                    self.pending_updates -= 1
+                    if self.pending_updates % 50 == 0:
+                        self.pending_row["update_time_s"] += time.perf_counter() - t0
+                        t0 = time.perf_counter()
+                row, self.pending_row = self.pending_row, None
+                self._log("metrics.csv", METRICS, row)
+                if cfg.eval_every and self.episodes_done % cfg.eval_every == 0 and self.episodes_done >= cfg.random_episodes:
+                    ev = evaluate(self.collector, self.agent, cfg.eval_episodes, cfg.seed)
+                    self._log("eval.csv", EVALS, {"episode": self.episodes_done, "env_steps": self.env_steps,
+                                                  "minutes": row["minutes"], **ev})
+                    row = {**row, "eval_return": ev["return"]}
+                self.save()
+                bar.update(1)
+                bar.set_postfix({k: f"{v:.3g}" for k, v in row.items()
+                                 if k in ("return", "true_distance", "eval_return", "update_time_s")})
+                if on_episode:
+                    on_episode(row)
+        except BaseException:
+            bar.close()
+            self.save()  # mid-block included: resume finishes the block first
+            raise
+        bar.close()
+
+    def _store(self, ep: Episode) -> None:
+        for t in range(len(ep)):
+            # A time-limit truncation is not an end of the MDP: store terminated only.
+            self.buffer.add(ep.obs[t], ep.act[t], ep.rew[t], ep.next_obs[t], ep.terminated[t])
+        self.env_steps += len(ep)
