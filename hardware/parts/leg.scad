@@ -17,7 +17,7 @@ module profile() {
             translate([leg_length - leg_tip_radius, 0]) circle(r = leg_tip_radius);
         }
         circle(d = horn_hub_diameter);
-        for (k = [0:3]) rotate(45 + 90 * k) translate([horn_bolt_circle / 2, 0]) circle(d = m2_clearance);
+        for (k = [0:3]) rotate(45 + 90 * k) translate([horn_bolt_circle / 2, 0]) circle(d = m2_clearance, $fn = hole_facets);
     }
 }
 
@@ -25,5 +25,5 @@ difference() {
     linear_extrude(height = leg_width) profile();
     // counterbores from the outer face, leaving horn_screw_grip of material for M2 x 8 bolts
     for (k = [0:3]) rotate(45 + 90 * k) translate([horn_bolt_circle / 2, 0, horn_screw_grip])
-        cylinder(d = m2_head_clearance, h = leg_width);
+        cylinder(d = m2_head_clearance, h = leg_width, $fn = hole_facets);
 }

@@ -40,3 +40,4 @@ horn_bolt_circle = 16;
 horn_hub_diameter = 9;
 horn_screw_grip = 6;
 facets = 48;
+hole_facets = 16;

@@ -32,7 +32,7 @@ module outline() {
 module per_leg_cuts() {
     for (k = [0:3]) rotate(k * 90) {
         translate([hip_axis_radius, 0]) circle(r = horn_notch_radius);  // horn and frame swing here
-        for (p = servo_holes) translate(p) circle(d = m2_clearance);
+        for (p = servo_holes) translate(p) circle(d = m2_clearance, $fn = hole_facets);
         translate([cable_slot_radius, 0])                                // the leg's 3-pin cable
             hull() for (side = [-1, 1]) translate([0, side * (cable_slot[0] - cable_slot[1]) / 2])
                 circle(d = cable_slot[1]);
@@ -42,12 +42,12 @@ module per_leg_cuts() {
 module top_cuts() {
     circle(d = centre_hole_diameter);
     h = tag_plate_side / 2 - tag_hole_inset;
-    for (x = [-h, h], y = [-h, h]) translate([x, y]) circle(d = m3_clearance);
+    for (x = [-h, h], y = [-h, h]) translate([x, y]) circle(d = m3_clearance, $fn = hole_facets);
 }
 
 module bottom_cuts() {
     for (x = [-1, 1], y = [-1, 1])
-        translate([x * board_hole_pitch[0] / 2, y * board_hole_pitch[1] / 2]) circle(d = m2_clearance);
+        translate([x * board_hole_pitch[0] / 2, y * board_hole_pitch[1] / 2]) circle(d = m2_clearance, $fn = hole_facets);
 }
 
 linear_extrude(height = t)

@@ -32,6 +32,7 @@ class Part:
     upper: tuple[float, float, float]
     description: str
     defines: dict[str, str] = field(default_factory=dict)
+    in_paper_set: bool = True  # one of the paper's "two torso plates and four legs" (106 g, 13.5 h)
 
     @property
     def size(self) -> np.ndarray:
@@ -57,7 +58,7 @@ def parts() -> tuple[Part, ...]:
              description="leg: bolts to the ankle servo's horn; ankle axis to foot tip = LEG_LENGTH"),
         Part("tag_plate", "tag_plate.scad", 1, lower=(-half_tag, -half_tag, 0.0),
              upper=(half_tag, half_tag, robot.TAG_PLATE_THICKNESS * MM),
-             description="tag plate: the paper tracking tag is glued on top"),
+             description="tag plate: the paper tracking tag is glued on top", in_paper_set=False),
     )
 
 

@@ -37,6 +37,7 @@ HORN_SCREW_GRIP = 6.0  # material left under the counterbores (M2 x 8 bolts reac
 
 # Facets: modest so that renders stay fast (a full set exports in a second or two)
 FACETS = 48  # a multiple of 4: circles then have vertices on both axes (exact bounding boxes)
+HOLE_FACETS = 16  # screw holes and counterbores (3D booleans on them are what makes a render slow)
 
 # Printed-mass estimate (see realant_edu.parts.printing): with no top or bottom layers a part
 # is its side walls plus 20% gyroid; 0.2 mm layers from a 0.4 mm nozzle, two perimeters
