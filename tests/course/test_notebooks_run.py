@@ -1,0 +1,84 @@
+"""Every lesson runs headless top to bottom with its solutions (fast mode) and passes
+nbgrader validate; its student version fails every autograded test; grading scores a
+folder of submissions into a CSV."""
+
+import csv
+import shutil
+from pathlib import Path
+
+import nbformat
+import pytest
+
+from realant_edu.course import grading
+
+ROOT = Path(__file__).resolve().parents[2]
+NOTEBOOKS = ROOT / "notebooks"
+PATHS = sorted(NOTEBOOKS.glob("[0-9][0-9]_*.ipynb"))
+TIMEOUT = 240  # per cell, seconds: fast mode keeps every cell far below this
+
+
+@pytest.fixture(autouse=True)
+def fast_mode(monkeypatch):
+    monkeypatch.setenv("REALANT_FAST", "1")
+    monkeypatch.setenv("MUJOCO_GL", "egl")
+
+
+@pytest.fixture(scope="module")
+def released(tmp_path_factory):
+    out = tmp_path_factory.mktemp("release")
+    return {p.stem: p for p in grading.release(out, NOTEBOOKS, timeout=TIMEOUT)}
+
+
+def _test_cells(nb):
+    return [c for c in nb.cells if c.metadata.get("nbgrader", {}).get("grade")]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("path", PATHS, ids=[p.stem for p in PATHS])
+def test_source_runs_and_validates(path):
+    results, executed = grading.validate(path, timeout=TIMEOUT)
+    assert results == {}, f"nbgrader validate failed on {path.name}: {results}"
+    errors = grading.errors_in(executed)
+    assert not errors, f"{path.name} raised while running top to bottom: {errors}"
+    assert all(c.get("outputs") is not None for c in executed.cells if c.cell_type == "code")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("path", PATHS, ids=[p.stem for p in PATHS])
+def test_student_version_fails_every_test(path, released):
+    student = released[path.stem]
+    text = student.read_text()
+    assert "### BEGIN SOLUTION" not in text and "### BEGIN HIDDEN TESTS" not in text
+    assert "seed=1729" not in text  # the hidden tests are gone
+    results, executed = grading.validate(student, invert=True, timeout=TIMEOUT)
+    assert results == {}, f"some tests pass on the student version of {path.name}: {results}"
+    for cell in _test_cells(executed):
+        errors = [o for o in cell.outputs if o.output_type == "error"]
+        assert errors, f"test cell {cell.metadata.nbgrader.grade_id} did not detect the missing solution"
+        assert errors[0].ename == "AssertionError" and "not answered yet" in errors[0].evalue
+
+
+@pytest.mark.slow
+def test_grade_scores_a_folder_of_submissions(tmp_path, released):
+    lesson = "00_welcome"
+    source = nbformat.read(NOTEBOOKS / f"{lesson}.ipynb", as_version=4)
+    student = nbformat.read(released[lesson], as_version=4)
+    answers = {c.metadata.nbgrader.grade_id: c.source for c in source.cells
+               if c.metadata.get("nbgrader", {}).get("solution")}
+    for cell in student.cells:
+        gid = cell.metadata.get("nbgrader", {}).get("grade_id")
+        if gid in answers:  # alice pastes the solution in
+            cell.source = answers[gid].replace("### BEGIN SOLUTION\n", "").replace("    ### END SOLUTION", "")
+    subs = tmp_path / "submissions"
+    (subs / "alice").mkdir(parents=True)
+    nbformat.write(student, subs / "alice" / f"{lesson}.ipynb")
+    (subs / "bob" / lesson).mkdir(parents=True)  # bob hands in the untouched release, nbgrader layout
+    shutil.copy2(released[lesson], subs / "bob" / lesson / f"{lesson}.ipynb")
+    scores = grading.grade(subs, tmp_path / "scores.csv", NOTEBOOKS, timeout=TIMEOUT)
+    by = {s.student: s for s in scores}
+    total = sum(c.metadata.nbgrader.points for c in _test_cells(source))
+    assert by["alice"].score == by["alice"].max_score == total
+    assert by["bob"].score == 0 and by["bob"].max_score == total and by["bob"].failed_tests
+    rows = list(csv.DictReader((tmp_path / "scores.csv").open()))
+    assert {(r["student"], r["lesson"], float(r["score"])) for r in rows} == {
+        ("alice", lesson, total), ("bob", lesson, 0.0)}
