@@ -135,3 +135,24 @@ class EmulatedBus:
                     out += reply
             self.servos = {s.servo_id: s for s in self.servos.values()}  # a WRITE may change an ID
         return bytes(out)
+
+
+class PacketServoBus:
+    """The board's view of an emulated bus (:class:`board_core.ServoBus`), speaking real
+    Protocol 1.0 packets to it, as Dynamixel2Arduino does on the OpenCM9.04."""
+
+    def __init__(self, bus: EmulatedBus) -> None:
+        self.bus = bus
+
+    def read(self, servo_id: int, address: int, length: int) -> tuple[bytes, int] | None:
+        reply = self.bus.transact(p.read(servo_id, address, length))
+        if not reply:
+            return None
+        packet = p.decode(reply)
+        return packet.params, packet.code
+
+    def write(self, servo_id: int, address: int, data: bytes) -> bool:
+        return bool(self.bus.transact(p.write(servo_id, address, data)))
+
+    def sync_write(self, address: int, size: int, ids, values) -> None:
+        self.bus.transact(p.sync_write(address, size, dict(zip(ids, values))))

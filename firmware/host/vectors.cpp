@@ -1,0 +1,92 @@
+// Runs the firmware (the sketch, its core and the link code, built for the PC) on the shared
+// test vectors. Reads commands on stdin, one a line, and prints what the firmware did; the
+// pytest side compares that with firmware/test_vectors.json.
+//   crc HEX                      -> crc DEC
+//   parse HEX                    -> frame TYPE SEQ PAYLOADHEX ... then counters F C L V J S
+//   default_config               -> default_config HEX (the compiled-in CONFIG payload)
+//   begin T_US                   -> fresh board, setup(); out HEX (what it sent)
+//   step T_US RXHEX|- [temp ID C] [mute ID] [unmute ID] -> loop() once; out HEX
+#include <iostream>
+#include <new>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "../realant_board/realant_board.ino"
+
+static std::vector<uint8_t> unhex(const std::string& s) {
+  std::vector<uint8_t> v;
+  if (s == "-") return v;
+  for (size_t i = 0; i + 1 < s.size(); i += 2) v.push_back((uint8_t)std::stoi(s.substr(i, 2), nullptr, 16));
+  return v;
+}
+static std::string hex(const uint8_t* d, size_t n) {
+  static const char* h = "0123456789abcdef";
+  std::string s;
+  for (size_t i = 0; i < n; ++i) { s += h[d[i] >> 4]; s += h[d[i] & 15]; }
+  return s;
+}
+
+int main() {
+  std::string line;
+  while (std::getline(std::cin, line)) {
+    std::istringstream in(line);
+    std::string cmd;
+    in >> cmd;
+    if (cmd == "crc") {
+      std::string h; in >> h;
+      std::vector<uint8_t> d = unhex(h);
+      std::cout << "crc " << realant::crc16(d.data(), d.size()) << "\n";
+    } else if (cmd == "parse") {
+      std::string h; in >> h;
+      std::vector<uint8_t> d = unhex(h);
+      realant::FrameParser p;
+      realant::Frame f;
+      for (uint8_t b : d) {
+        p.push(b);
+        while (p.next(f)) std::cout << "frame " << (int)f.type << " " << (int)f.seq << " " << hex(f.payload, f.length) << "\n";
+      }
+      const realant::LinkCounters& c = p.counters;
+      std::cout << "counters " << c.frames << " " << c.crc_errors << " " << c.bad_length << " " << c.bad_version
+                << " " << c.junk_bytes << " " << c.lost << "\n";
+    } else if (cmd == "default_config") {
+      realant::BoardConfig c = realant::default_config();
+      uint8_t p[realant::CONFIG_SIZE];
+      for (int k = 0; k < realant::NUM_SERVOS; ++k) {
+        p[5 * k] = c.servo_id[k];
+        realant::put16(p + 5 * k + 1, c.min_units[k]);
+        realant::put16(p + 5 * k + 3, c.max_units[k]);
+      }
+      p[40] = c.temperature_limit; realant::put16(p + 41, c.hold_ms); realant::put16(p + 43, c.relax_ms);
+      p[45] = c.telemetry_hz; realant::put16(p + 46, c.torque_limit);
+      std::cout << "default_config " << hex(p, sizeof p) << "\n";
+    } else if (cmd == "begin") {
+      in >> host_micros;
+      host_servos_reset();
+      core.~BoardCore();
+      new (&core) realant::BoardCore(bus, sink);
+      Serial.tx.clear();
+      Serial.rx.clear();
+      setup();
+      std::cout << "out " << hex(Serial.tx.data(), Serial.tx.size()) << "\n";
+      Serial.tx.clear();
+    } else if (cmd == "step") {
+      std::string rx, mod;
+      in >> host_micros >> rx;
+      int id, value;
+      while (in >> mod) {
+        if (mod == "temp") { in >> id >> value; host_servos[id].table[43] = (uint8_t)value; }
+        else if (mod == "mute") { in >> id; host_servos[id].answering = false; }
+        else if (mod == "unmute") { in >> id; host_servos[id].answering = true; }
+      }
+      for (uint8_t b : unhex(rx)) Serial.rx.push_back(b);
+      loop();
+      std::cout << "out " << hex(Serial.tx.data(), Serial.tx.size()) << "\n";
+      Serial.tx.clear();
+    } else if (!cmd.empty()) {
+      std::cout << "error unknown command " << cmd << "\n";
+    }
+    std::cout.flush();
+  }
+  return 0;
+}

@@ -1,0 +1,136 @@
+"""Write firmware/test_vectors.json: the host-link cases the C++ and the Python must agree on.
+
+The expected values are what the Python reference (realant_edu.hardware.link and
+board_core) produces; tests/hardware checks the Python still does and the C++ does too.
+Run it again only when the protocol changes on purpose (and bump PROTOCOL_VERSION).
+
+    python firmware/make_test_vectors.py
+"""
+
+from __future__ import annotations
+
+import json
+import struct
+from pathlib import Path
+
+from realant_edu.hardware import link as L
+from realant_edu.hardware.board_core import BoardCore, config_from_calibration, default_config
+from realant_edu.hardware.servo_emulator import EmulatedAX12, EmulatedBus, PacketServoBus
+from realant_edu.robot import Calibration, JointCalibration, JOINT_NAMES
+
+HERE = Path(__file__).parent
+
+
+def parse_case(stream: bytes) -> dict:
+    parser = L.FrameParser()
+    frames = parser.feed(stream)
+    c = parser.counters
+    return {
+        "stream": stream.hex(),
+        "frames": [[f.msg_type, f.seq, f.payload.hex()] for f in frames],
+        "counters": [c.frames, c.crc_errors, c.bad_length, c.bad_version, c.junk_bytes, c.lost],
+    }
+
+
+def run_scenario(steps: list[dict]) -> list[str]:
+    """Run steps on the Python board; return what it sent after begin and after each step."""
+    servos = {i: EmulatedAX12(i) for i in range(1, 9)}
+    out = bytearray()
+    core = BoardCore(PacketServoBus(EmulatedBus(list(servos.values()))), out.extend, board_kind=0)
+    sent = []
+    for step in steps:
+        t = step["t_us"]
+        if step.get("begin"):
+            core.begin(t)
+        else:
+            for sid, temp in step.get("temp", []):
+                servos[sid].set("present_temperature", temp)
+            for sid in step.get("mute", []):
+                servos[sid].answering = False
+            for sid in step.get("unmute", []):
+                servos[sid].answering = True
+            core.receive(bytes.fromhex(step.get("rx", "")), t)
+            core.tick(t)
+        sent.append(out.hex())
+        out.clear()
+    return sent
+
+
+def scenarios() -> dict[str, list[dict]]:
+    host = L.FrameWriter()
+    hello = host.frame(L.HELLO, struct.pack("<I", 0xCAFE0001))
+    torque_on = host.frame(L.TORQUE, b"\x01")
+    sp = host.frame(L.SETPOINT, struct.pack(L.SETPOINT_FORMAT, 1000, 520, 0, 700, 512, 512, 512, 512))
+    corrupt = bytearray(host.frame(L.SETPOINT, struct.pack(L.SETPOINT_FORMAT, *[600] * 8)))
+    corrupt[9] ^= 0x04
+    truncated = host.frame(L.SETPOINT, struct.pack(L.SETPOINT_FORMAT, *[610] * 8))[:11]
+    sp2 = host.frame(L.SETPOINT, struct.pack(L.SETPOINT_FORMAT, *[530] * 8))
+    mirrored = Calibration({n: JointCalibration(8 - i, 500.0 + i, -1 if i % 3 == 0 else 1) for i, n in enumerate(JOINT_NAMES)})
+    config = host.frame(L.CONFIG, config_from_calibration(mirrored, telemetry_hz=50).pack())
+    bad_config = host.frame(L.CONFIG, L.BoardConfig((1,) * 8, (0,) * 8, (1023,) * 8).pack())
+    ms = 1000
+    return {
+        "handshake_setpoints_clamping": [
+            {"t_us": 1 * ms, "begin": True},
+            {"t_us": 2 * ms, "rx": hello.hex()},
+            {"t_us": 12 * ms, "rx": (torque_on + sp).hex()},
+            {"t_us": 22 * ms, "rx": (bytes(corrupt) + truncated + sp2).hex()},
+            {"t_us": 32 * ms},
+        ],
+        "watchdog_hold_then_relax": [
+            {"t_us": 0, "begin": True},
+            {"t_us": 10 * ms, "rx": (torque_on + sp2).hex()},
+            {"t_us": 300 * ms},
+            {"t_us": 511 * ms},
+            {"t_us": 800 * ms},
+            {"t_us": 1011 * ms},
+            {"t_us": 1100 * ms, "rx": sp.hex()},
+        ],
+        "overheat_and_lost_servo": [
+            {"t_us": 0, "begin": True},
+            {"t_us": 10 * ms, "rx": torque_on.hex()},
+            {"t_us": 20 * ms, "rx": sp2.hex(), "temp": [[5, 71]]},
+            {"t_us": 30 * ms, "rx": torque_on.hex()},
+            {"t_us": 40 * ms, "temp": [[5, 60]], "mute": [3]},
+            {"t_us": 50 * ms},
+            {"t_us": 60 * ms, "rx": torque_on.hex()},
+            {"t_us": 70 * ms, "unmute": [3]},
+        ],
+        "config": [
+            {"t_us": 0, "begin": True},
+            {"t_us": 10 * ms, "rx": bad_config.hex()},
+            {"t_us": 20 * ms, "rx": config.hex()},
+            {"t_us": 40 * ms, "rx": (torque_on + sp).hex()},
+        ],
+    }
+
+
+def build() -> dict:
+    f = L.encode_frame
+    ping = f(L.PING, 9, b"\x01\x02\x03\x04")
+    tel = L.TelemetryFrame(123456, 3, 9, 10, 1, 2, 0, tuple(L.ServoReport(512 + k, 1024 + k, k, 120, 30 + k, 0, 8)
+                                                           for k in range(8)))
+    corrupt = bytearray(ping)
+    corrupt[7] ^= 0x80
+    v2 = f(L.PING, 1, b"\x00" * 4, version=2)
+    return {
+        "about": "Host-link test vectors (realant_edu/hardware/link.py); written by firmware/make_test_vectors.py",
+        "protocol_version": L.PROTOCOL_VERSION,
+        "crc16": [[d.hex(), L.crc16(d)] for d in (b"", b"123456789", b"\x00", b"\xff" * 8, ping[2:-2])],
+        "parse": [
+            parse_case(ping),
+            parse_case(b"\x00\x11\xa5" + ping + f(L.TELEMETRY, 10, tel.pack())),
+            parse_case(bytes(corrupt) + ping),
+            parse_case(ping[:7] + f(L.SETPOINT, 12, struct.pack("<8H", *range(500, 508)))),
+            parse_case(v2 + f(L.PING, 15, b"abcd")),
+            parse_case(b"\xa5\x5a\x01\x05\x00\xf0" + ping),
+            parse_case(f(L.HELLO, 200, b"\x00" * 4) + f(L.HELLO, 203, b"\x00" * 4) + f(L.HELLO, 2, b"\x00" * 4)),
+        ],
+        "default_config": default_config().pack().hex(),
+        "scenarios": {name: {"steps": steps, "sent": run_scenario(steps)} for name, steps in scenarios().items()},
+    }
+
+
+if __name__ == "__main__":
+    (HERE / "test_vectors.json").write_text(json.dumps(build(), indent=1) + "\n")
+    print("wrote", HERE / "test_vectors.json")

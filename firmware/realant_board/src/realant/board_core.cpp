@@ -1,0 +1,236 @@
+#include "board_core.h"
+
+namespace realant {
+
+BoardConfig default_config() {
+  BoardConfig c;
+  // hip -40..40 deg and ankle -20..90 deg at offset 512, direction +1, 300/1023 deg a unit
+  static const uint16_t lo[2] = {376, 444}, hi[2] = {648, 819};
+  for (int k = 0; k < NUM_SERVOS; ++k) {
+    c.servo_id[k] = (uint8_t)(k + 1);
+    c.min_units[k] = lo[k % 2];
+    c.max_units[k] = hi[k % 2];
+  }
+  c.temperature_limit = 65;
+  c.hold_ms = 500;
+  c.relax_ms = 1000;
+  c.telemetry_hz = 100;
+  c.torque_limit = 512;
+  return c;
+}
+
+BoardCore::BoardCore(ServoBus& bus, ByteSink& out, uint8_t board_kind)
+    : cfg(default_config()), host_configured(false), torque_on(false), watchdog(0), parser(), rejected(0),
+      bus_(bus), sink_(out), kind_(board_kind), seq_(0), last_setpoint_seq_(0), last_setpoint_us_(0),
+      next_cycle_us_(0) {
+  for (int k = 0; k < NUM_SERVOS; ++k) {
+    goals[k] = 512;
+    ServoReport zero = {0, 0, 0, 0, 0, 0, 0};
+    reports[k] = zero;
+    misses[k] = 1;  // a servo counts as not answering until its first read
+    lost[k] = overheat[k] = clamped[k] = false;
+  }
+}
+
+void BoardCore::begin(uint32_t now_us) {
+  apply_config(cfg);
+  next_cycle_us_ = now_us;
+  event(EVENT_BOOT, 255, (uint16_t)(FIRMWARE_MAJOR << 8 | FIRMWARE_MINOR));
+}
+
+void BoardCore::apply_config(const BoardConfig& c) {
+  cfg = c;
+  for (int k = 0; k < NUM_SERVOS; ++k) {
+    uint8_t id = c.servo_id[k], zero = 0, buf[4], got[4], err = 0;
+    bus_.write(id, ADDR_TORQUE_ENABLE, &zero, 1);
+    put16(buf, c.torque_limit);
+    bus_.write(id, ADDR_TORQUE_LIMIT, buf, 2);
+    put16(buf, c.min_units[k]);
+    put16(buf + 2, c.max_units[k]);
+    bool same = bus_.read(id, ADDR_CW_ANGLE_LIMIT, 4, got, &err);
+    for (int i = 0; i < 4 && same; ++i) same = got[i] == buf[i];
+    if (!same) bus_.write(id, ADDR_CW_ANGLE_LIMIT, buf, 4);  // EEPROM: write only when it changes
+  }
+  torque_on = false;
+}
+
+void BoardCore::receive(uint8_t byte, uint32_t now_us) {
+  parser.push(byte);
+  Frame f;
+  while (parser.next(f)) on_frame(f, now_us);
+}
+
+void BoardCore::out(uint8_t type, const uint8_t* payload, size_t n) {
+  uint8_t frame[MAX_FRAME];
+  size_t size = encode_frame(type, seq_++, payload, n, frame);
+  sink_.send(frame, size);
+}
+
+void BoardCore::ack(const Frame& f, uint8_t result) {
+  uint8_t p[3] = {f.type, f.seq, result};
+  out(ACK, p, 3);
+}
+
+void BoardCore::event(uint8_t code, uint8_t slot, uint16_t value) {
+  uint8_t p[4] = {code, slot, 0, 0};
+  put16(p + 2, value);
+  out(EVENT, p, 4);
+}
+
+void BoardCore::write_goals() { bus_.sync_write(ADDR_GOAL_POSITION, 2, cfg.servo_id, goals, NUM_SERVOS); }
+
+void BoardCore::hold_present() {
+  for (int k = 0; k < NUM_SERVOS; ++k)
+    if (!misses[k]) goals[k] = reports[k].position;
+  write_goals();
+}
+
+void BoardCore::torque_off() {
+  uint16_t zeros[NUM_SERVOS] = {0};
+  bus_.sync_write(ADDR_TORQUE_ENABLE, 1, cfg.servo_id, zeros, NUM_SERVOS);
+  torque_on = false;
+}
+
+void BoardCore::on_frame(const Frame& f, uint32_t now_us) {
+  size_t n = f.length;
+  if ((f.type == HELLO || f.type == PING) && n == 4) {
+    uint32_t token = get32(f.payload);
+    if (f.type == HELLO) {
+      uint8_t p[HELLO_REPLY_SIZE] = {'R', 'A', 'N', 'T', PROTOCOL_VERSION, FIRMWARE_MAJOR, FIRMWARE_MINOR,
+                                     (uint8_t)NUM_SERVOS, kind_};
+      put32(p + 9, token);
+      put32(p + 13, now_us);
+      out(HELLO_REPLY, p, sizeof p);
+    } else {
+      uint8_t p[8];
+      put32(p, token);
+      put32(p + 4, now_us);
+      out(PONG, p, sizeof p);
+    }
+  } else if (f.type == CONFIG && n == CONFIG_SIZE) {
+    BoardConfig c;
+    unpack_config(f.payload, n, c);
+    if (!config_ok(c)) {
+      ack(f, ACK_BAD_PAYLOAD);
+    } else if (torque_on) {
+      ack(f, ACK_REFUSED);
+    } else {
+      apply_config(c);
+      host_configured = true;
+      ack(f, ACK_OK);
+    }
+  } else if (f.type == SETPOINT && n == SETPOINT_SIZE) {
+    for (int k = 0; k < NUM_SERVOS; ++k) {
+      uint16_t u = get16(f.payload + 2 * k), g = u;
+      if (g < cfg.min_units[k]) g = cfg.min_units[k];
+      if (g > cfg.max_units[k]) g = cfg.max_units[k];
+      clamped[k] = g != u;
+      goals[k] = g;
+    }
+    last_setpoint_us_ = now_us;
+    last_setpoint_seq_ = f.seq;
+    if (watchdog == 1) watchdog = 0;
+    if (torque_on) write_goals();
+  } else if (f.type == TORQUE && n == 1) {
+    if (f.payload[0]) {
+      for (int k = 0; k < NUM_SERVOS; ++k)
+        if (overheat[k]) { ack(f, ACK_REFUSED); return; }
+      hold_present();
+      uint16_t ones[NUM_SERVOS];
+      for (int k = 0; k < NUM_SERVOS; ++k) ones[k] = 1;
+      bus_.sync_write(ADDR_TORQUE_ENABLE, 1, cfg.servo_id, ones, NUM_SERVOS);
+      torque_on = true;
+      watchdog = 0;
+      last_setpoint_us_ = now_us;
+    } else {
+      torque_off();
+    }
+    ack(f, ACK_OK);
+  } else {
+    rejected++;
+  }
+}
+
+void BoardCore::tick(uint32_t now_us) {
+  if ((int32_t)(now_us - next_cycle_us_) < 0) return;
+  uint32_t period = 1000000UL / cfg.telemetry_hz;
+  next_cycle_us_ += period;
+  if ((int32_t)(now_us - next_cycle_us_) >= 0) next_cycle_us_ = now_us + period;  // fell behind
+  cycle(now_us);
+}
+
+void BoardCore::cycle(uint32_t now_us) {
+  bool any_overheat = false;
+  for (int k = 0; k < NUM_SERVOS; ++k) {
+    uint8_t d[STATE_LENGTH], err = 0, id = cfg.servo_id[k];
+    if (!bus_.read(id, ADDR_PRESENT_POSITION, STATE_LENGTH, d, &err)) {
+      if (++misses[k] == MISSES_BEFORE_LOST) { lost[k] = true; event(EVENT_SERVO_LOST, (uint8_t)k, id); }
+      if (misses[k] > MISSES_BEFORE_LOST) misses[k] = MISSES_BEFORE_LOST + 1;  // no wrap-around
+    } else {
+      if (lost[k]) event(EVENT_SERVO_BACK, (uint8_t)k, id);
+      misses[k] = 0;
+      lost[k] = false;
+      ServoReport r = {get16(d), get16(d + 2), get16(d + 4), d[6], d[7], err, 0};
+      reports[k] = r;
+      if (r.temperature > cfg.temperature_limit && !overheat[k]) {
+        overheat[k] = true;
+        event(EVENT_OVERHEAT, (uint8_t)k, r.temperature);
+      } else if (overheat[k] && r.temperature + COOL_DOWN_C <= cfg.temperature_limit) {
+        overheat[k] = false;
+      }
+    }
+    any_overheat = any_overheat || overheat[k];
+  }
+  if (torque_on && any_overheat) torque_off();
+  if (torque_on) {
+    uint32_t silent = now_us - last_setpoint_us_;
+    if (silent >= (uint32_t)cfg.relax_ms * 1000UL) {
+      torque_off();
+      watchdog = 2;
+      event(EVENT_WATCHDOG_RELAX, 255, (uint16_t)(silent / 1000));
+    } else if (silent >= (uint32_t)cfg.hold_ms * 1000UL && watchdog == 0) {
+      watchdog = 1;
+      hold_present();
+      event(EVENT_WATCHDOG_HOLD, 255, (uint16_t)(silent / 1000));
+    }
+  }
+  send_telemetry(now_us);
+}
+
+uint8_t BoardCore::board_flags() const {
+  uint8_t f = host_configured ? BOARD_HOST_CONFIGURED : 0;
+  if (torque_on) f |= BOARD_TORQUE_ON;
+  if (watchdog == 1) f |= BOARD_WATCHDOG_HOLD;
+  if (watchdog == 2) f |= BOARD_WATCHDOG_RELAXED;
+  for (int k = 0; k < NUM_SERVOS; ++k) {
+    if (overheat[k]) f |= BOARD_OVERHEAT;
+    if (lost[k]) f |= BOARD_SERVO_MISSING;
+  }
+  return f;
+}
+
+void BoardCore::send_telemetry(uint32_t now_us) {
+  Telemetry t;
+  t.board_us = now_us;
+  t.board_flags = board_flags();
+  t.last_setpoint_seq = last_setpoint_seq_;
+  const LinkCounters& c = parser.counters;
+  t.rx_ok = (uint16_t)c.frames;
+  t.rx_crc_errors = (uint16_t)c.crc_errors;
+  t.rx_lost = (uint16_t)c.lost;
+  t.rx_rejected = (uint16_t)(c.bad_length + c.bad_version + rejected);
+  for (int k = 0; k < NUM_SERVOS; ++k) {
+    t.servo[k] = reports[k];
+    uint8_t fl = 0;
+    if (misses[k]) fl |= SERVO_NO_ANSWER;
+    if (overheat[k]) fl |= SERVO_OVERHEAT;
+    if (clamped[k]) fl |= SERVO_CLAMPED;
+    if (torque_on && !misses[k]) fl |= SERVO_TORQUE_ON;
+    t.servo[k].flags = fl;
+  }
+  uint8_t p[TELEMETRY_SIZE];
+  pack_telemetry(t, p);
+  out(TELEMETRY, p, TELEMETRY_SIZE);
+}
+
+}  // namespace realant

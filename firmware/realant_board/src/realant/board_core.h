@@ -1,0 +1,77 @@
+// The board's rules: set-point clamping, watchdog, temperature cutoff, lost-servo reports,
+// telemetry. Plain C++ shared by the OpenCM9.04 sketch and the host tests; the Python
+// virtual board (realant_edu/hardware/board_core.py) follows the same rules.
+#pragma once
+#include "link.h"
+
+namespace realant {
+
+const uint8_t FIRMWARE_MAJOR = 1, FIRMWARE_MINOR = 0;
+const uint8_t BOARD_KIND_OPENCM904 = 0;
+const uint8_t MISSES_BEFORE_LOST = 3;
+const uint8_t COOL_DOWN_C = 5;
+
+// AX-12A control table addresses (realant_edu/robot.py and realant_edu/hardware/ax12.py).
+const uint8_t ADDR_CW_ANGLE_LIMIT = 6, ADDR_TORQUE_ENABLE = 24, ADDR_GOAL_POSITION = 30;
+const uint8_t ADDR_TORQUE_LIMIT = 34, ADDR_PRESENT_POSITION = 36, STATE_LENGTH = 8;
+
+// What the core needs from the servo bus (Dynamixel2Arduino on the board, a fake on the host).
+class ServoBus {
+ public:
+  virtual ~ServoBus() {}
+  // Reads n bytes from addr into out; false when the servo did not answer. *error: status error byte.
+  virtual bool read(uint8_t id, uint8_t addr, uint8_t n, uint8_t* out, uint8_t* error) = 0;
+  virtual bool write(uint8_t id, uint8_t addr, const uint8_t* data, uint8_t n) = 0;
+  // One register (size 1 or 2) on several servos, one broadcast packet.
+  virtual void sync_write(uint8_t addr, uint8_t size, const uint8_t* ids, const uint16_t* values, int count) = 0;
+};
+
+// Where frames go (Serial / the HC-06 port on the board).
+class ByteSink {
+ public:
+  virtual ~ByteSink() {}
+  virtual void send(const uint8_t* data, size_t n) = 0;
+};
+
+// The compiled-in configuration: IDs 1..8 and the joint ranges of the default calibration
+// (tests/hardware checks these equal what realant_edu computes from robot.py).
+BoardConfig default_config();
+
+class BoardCore {
+ public:
+  BoardCore(ServoBus& bus, ByteSink& out, uint8_t board_kind = BOARD_KIND_OPENCM904);
+  void begin(uint32_t now_us);
+  void receive(uint8_t byte, uint32_t now_us);
+  void tick(uint32_t now_us);  // call as often as possible; runs a cycle when due
+
+  // State, public for tests and for the sketch's LED.
+  BoardConfig cfg;
+  bool host_configured, torque_on;
+  uint8_t watchdog;  // 0 following, 1 hold, 2 relaxed
+  uint16_t goals[NUM_SERVOS];
+  ServoReport reports[NUM_SERVOS];
+  uint8_t misses[NUM_SERVOS];
+  bool lost[NUM_SERVOS], overheat[NUM_SERVOS], clamped[NUM_SERVOS];
+  FrameParser parser;
+  uint32_t rejected;
+  uint8_t board_flags() const;
+
+ private:
+  void apply_config(const BoardConfig& c);
+  void on_frame(const Frame& f, uint32_t now_us);
+  void cycle(uint32_t now_us);
+  void torque_off();
+  void hold_present();
+  void write_goals();
+  void out(uint8_t type, const uint8_t* payload, size_t n);
+  void ack(const Frame& f, uint8_t result);
+  void event(uint8_t code, uint8_t slot, uint16_t value);
+  void send_telemetry(uint32_t now_us);
+
+  ServoBus& bus_;
+  ByteSink& sink_;
+  uint8_t kind_, seq_, last_setpoint_seq_;
+  uint32_t last_setpoint_us_, next_cycle_us_;
+};
+
+}  // namespace realant

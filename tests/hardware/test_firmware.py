@@ -1,0 +1,122 @@
+"""The firmware on the PC: its C++ core and the sketch, built with g++, against the shared
+test vectors (firmware/test_vectors.json), which the Python side must match too."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from realant_edu.hardware import link as L
+from realant_edu.hardware.board_core import default_config
+
+ROOT = Path(__file__).resolve().parents[2]
+FIRMWARE = ROOT / "firmware"
+CORE = FIRMWARE / "realant_board" / "src" / "realant"
+VECTORS = json.loads((FIRMWARE / "test_vectors.json").read_text())
+
+
+def _load_generator():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("make_test_vectors", FIRMWARE / "make_test_vectors.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="module")
+def build(tmp_path_factory):
+    """Compile the host test programs once; skip (saying why) where there is no g++."""
+    gxx = shutil.which("g++")
+    if gxx is None:
+        pytest.skip("g++ is not installed (Debian: apt-get install g++), so the C++ firmware tests cannot run")
+    out = tmp_path_factory.mktemp("firmware")
+    sources = [FIRMWARE / "host" / "host_shim.cpp", CORE / "link.cpp", CORE / "board_core.cpp"]
+    built = {}
+    for name in ("test_core", "vectors"):
+        exe = out / name
+        cmd = [gxx, "-std=c++11", "-O1", "-Wall", "-Wextra", "-Werror", "-I", str(FIRMWARE / "host"),
+               "-o", str(exe), str(FIRMWARE / "host" / f"{name}.cpp"), *map(str, sources)]
+        result = subprocess.run(cmd, capture_output=True, text=True)
+        assert result.returncode == 0, f"g++ failed:\n{' '.join(cmd)}\n{result.stderr}"
+        built[name] = exe
+    return built
+
+
+def run_vectors(exe: Path, lines: list[str]) -> list[str]:
+    result = subprocess.run([str(exe)], input="\n".join(lines) + "\n", capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
+    return result.stdout.splitlines()
+
+
+def test_cpp_unit_tests_pass(build):
+    result = subprocess.run([str(build["test_core"])], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "all firmware tests passed" in result.stdout
+
+
+def test_python_matches_the_vectors():
+    assert L.PROTOCOL_VERSION == VECTORS["protocol_version"]
+    for data, crc in VECTORS["crc16"]:
+        assert L.crc16(bytes.fromhex(data)) == crc
+    gen = _load_generator()
+    for case in VECTORS["parse"]:
+        assert gen.parse_case(bytes.fromhex(case["stream"])) == case
+    assert default_config().pack().hex() == VECTORS["default_config"]
+    for name, scenario in VECTORS["scenarios"].items():
+        assert gen.run_scenario(scenario["steps"]) == scenario["sent"], name
+
+
+def test_cpp_matches_the_vectors(build):
+    lines = [f"crc {d or '-'}" for d, _ in VECTORS["crc16"]]
+    out = run_vectors(build["vectors"], lines)
+    assert out == [f"crc {c}" for _, c in VECTORS["crc16"]]
+    for case in VECTORS["parse"]:
+        out = run_vectors(build["vectors"], [f"parse {case['stream']}"])
+        frames = [ln.split(" ")[1:] for ln in out if ln.startswith("frame")]
+        assert [[int(t), int(s), p if p else ""] for t, s, *rest in frames for p in [rest[0] if rest else ""]] == case["frames"]
+        assert [int(v) for v in out[-1].split()[1:]] == case["counters"], case["stream"]
+    assert run_vectors(build["vectors"], ["default_config"]) == [f"default_config {VECTORS['default_config']}"]
+
+
+@pytest.mark.parametrize("name", sorted(VECTORS["scenarios"]))
+def test_cpp_board_behaves_like_the_python_board(build, name):
+    """The sketch (host build) sends exactly the bytes the Python board sends, step by step:
+    handshake, clamping, corrupt and truncated frames, watchdog, overheating, lost servos."""
+    scenario = VECTORS["scenarios"][name]
+    lines = []
+    for step in scenario["steps"]:
+        if step.get("begin"):
+            lines.append(f"begin {step['t_us']}")
+            continue
+        mods = [f"temp {i} {c}" for i, c in step.get("temp", [])] + [f"mute {i}" for i in step.get("mute", [])]
+        mods += [f"unmute {i}" for i in step.get("unmute", [])]
+        lines.append(" ".join(["step", str(step["t_us"]), step.get("rx") or "-", *mods]))
+    out = run_vectors(build["vectors"], lines)
+    got = [ln.split(" ", 1)[1] if " " in ln else "" for ln in out]
+    for k, (mine, theirs) in enumerate(zip(got, scenario["sent"])):
+        assert mine == theirs, f"{name}, step {k} {scenario['steps'][k]}: C++ sent {mine}, Python {theirs}"
+    assert len(got) == len(scenario["sent"])
+
+
+def test_vectors_cover_what_the_issue_asks():
+    """The scenarios really contain the behaviours (so the equality above means something)."""
+    def frames(hexes):
+        return [f for h in hexes for f in L.FrameParser().feed(bytes.fromhex(h))]
+
+    wd = frames(VECTORS["scenarios"]["watchdog_hold_then_relax"]["sent"])
+    events = [L.EVENT_NAMES[f.payload[0]] for f in wd if f.msg_type == L.EVENT]
+    assert events == ["boot", "watchdog hold", "watchdog relax"]
+    hot = frames(VECTORS["scenarios"]["overheat_and_lost_servo"]["sent"])
+    events = [L.EVENT_NAMES[f.payload[0]] for f in hot if f.msg_type == L.EVENT]
+    assert "overheat cutoff" in events and "servo lost" in events and "servo back" in events
+    acks = [f.payload for f in hot if f.msg_type == L.ACK]
+    assert acks[1][2] == L.ACK_REFUSED  # torque refused while hot
+    first = frames(VECTORS["scenarios"]["handshake_setpoints_clamping"]["sent"])
+    tel = [L.TelemetryFrame.unpack(f.payload) for f in first if f.msg_type == L.TELEMETRY]
+    assert tel[1].servos[0].flags & L.SERVO_CLAMPED and tel[1].servos[0].position == 512  # 1000 asked, clamped
+    assert tel[-1].rx_crc_errors + tel[-1].rx_rejected >= 2 and tel[-1].rx_lost == 2  # corrupt + truncated
