@@ -9,10 +9,10 @@ is the tracked point's frame (the tag plate's centre, top face) with the body's 
 | board  | dictionary  | grid  | marker | gap   | IDs   | printed size      |
 |--------|-------------|-------|--------|-------|-------|-------------------|
 | robot  | DICT_4X4_50 | 2 x 2 | 50 mm  | 10 mm | 40-43 | 110 mm on the 130 mm tag plate |
-| floor  | DICT_4X4_50 | 7 x 5 | 30 mm  | 6 mm  | 0-34  | 246 x 174 mm      |
+| floor  | DICT_4X4_50 | 7 x 5 | 28 mm  | 6 mm  | 0-34  | 232 x 164 mm      |
 
-The ChArUco calibration board (7 x 5 squares of 35 mm, 26 mm markers, DICT_5X5_100) and the
-chessboard (7 x 5 squares of 35 mm: 6 x 4 inner corners) use a different dictionary, or
+The ChArUco calibration board (7 x 5 squares of 33 mm, 25 mm markers, DICT_5X5_100) and the
+chessboard (7 x 5 squares of 33 mm: 6 x 4 inner corners) use a different dictionary, or
 none, so they never get mistaken for the tracking boards. Every board fits on A4 and on
 US Letter (`realant tags` writes them at true scale with a ruler).
 
@@ -122,7 +122,7 @@ def _dictionary(name: str):
 ROBOT_BOARD = MarkerGrid("robot", "DICT_4X4_50", columns=2, rows=2, marker_length=0.050, gap=0.010, first_id=40)
 """The tag board glued centred on the robot's tag plate, page-right = robot forward."""
 
-FLOOR_BOARD = MarkerGrid("floor", "DICT_4X4_50", columns=7, rows=5, marker_length=0.030, gap=0.006, first_id=0)
+FLOOR_BOARD = MarkerGrid("floor", "DICT_4X4_50", columns=7, rows=5, marker_length=0.028, gap=0.006, first_id=0)
 """The floor reference board: its frame is the world frame (x forward, y left, z up)."""
 
 assert ROBOT_BOARD.size[0] < TAG_PLATE_SIDE, "the robot's tag board must fit on its tag plate"
@@ -134,8 +134,8 @@ class CharucoSpec:
 
     columns: int = 7  # squares
     rows: int = 5
-    square_length: float = 0.035  # m
-    marker_length: float = 0.026  # m
+    square_length: float = 0.033  # m
+    marker_length: float = 0.025  # m
     dictionary: str = "DICT_5X5_100"
 
     @property
@@ -150,7 +150,7 @@ class CharucoSpec:
             (self.columns, self.rows), self.square_length, self.marker_length, get_dictionary(self.dictionary)
         )
 
-    def texture(self, px_per_m: float = TEXTURE_PX_PER_M, margin: float = 0.01) -> tuple[np.ndarray, float]:
+    def texture(self, px_per_m: float = TEXTURE_PX_PER_M, margin: float = 0.005) -> tuple[np.ndarray, float]:
         """Greyscale image of the board with a white margin (m); the same layout as the print."""
         w, h = self.size
         m_px = int(round(margin * px_per_m))
@@ -165,7 +165,7 @@ class ChessboardSpec:
 
     columns: int = 7  # squares (inner corners: columns - 1)
     rows: int = 5
-    square_length: float = 0.035  # m
+    square_length: float = 0.033  # m
 
     @property
     def inner_corners(self) -> tuple[int, int]:
@@ -182,7 +182,7 @@ class ChessboardSpec:
         pts = np.stack([gx.ravel(), gy.ravel(), np.zeros(gx.size)], axis=1) * self.square_length
         return pts.astype(np.float32)
 
-    def texture(self, px_per_m: float = TEXTURE_PX_PER_M, margin: float = 0.01) -> tuple[np.ndarray, float]:
+    def texture(self, px_per_m: float = TEXTURE_PX_PER_M, margin: float = 0.005) -> tuple[np.ndarray, float]:
         sq = int(round(self.square_length * px_per_m))
         cells = (np.add.outer(np.arange(self.rows), np.arange(self.columns)) % 2) * 255
         img = np.kron(cells, np.ones((sq, sq))).astype(np.uint8)

@@ -114,7 +114,7 @@ class CameraCalibration:
         if missing:
             raise CameraCalibrationError(
                 f"{source}: missing {missing}; a camera calibration needs image_size, camera_matrix and "
-                "dist_coeffs (make one with `realant camera calibrate`)"
+                "dist_coeffs (make one with `realant camera --images DIR`)"
             )
         try:
             return cls(
@@ -151,7 +151,7 @@ class CameraCalibration:
         path = Path(path)
         if not path.is_file():
             raise CameraCalibrationError(
-                f"no camera calibration file at {path}: make one with `realant camera calibrate --images DIR "
+                f"no camera calibration file at {path}: make one with `realant camera --images DIR "
                 f"--out {path}` (or use CameraCalibration.ideal() for a synthetic camera)"
             )
         try:

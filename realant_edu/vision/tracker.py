@@ -76,6 +76,8 @@ class TrackResult:
     robot_in_camera: tuple[np.ndarray, np.ndarray] | None = None  # (rvec, tvec) of the tag board
     floor_in_camera: tuple[np.ndarray, np.ndarray] | None = None
     reprojection_px: float | None = None  # of the robot board's pose
+    processing_s: float = 0.0  # frame arrival to pose (set by the pose process)
+    image: np.ndarray | None = None  # the frame itself (a reference, for drawing)
 
 
 class PoseTracker:
@@ -120,11 +122,11 @@ class PoseTracker:
         corners, ids, _ = self.detector.detectMarkers(gray)
         missing = PoseSample(float(t), None, None)
         if ids is None:
-            return TrackResult(missing, "no markers", corners, ids)
+            return TrackResult(missing, "no markers", corners, ids, image=image)
         flat = ids.ravel()
         n_robot = int(sum(i in self._robot_ids for i in flat))
         n_floor = int(sum(i in self._floor_ids for i in flat))
-        result = TrackResult(missing, "", corners, ids, n_robot, n_floor)
+        result = TrackResult(missing, "", corners, ids, n_robot, n_floor, image=image)
 
         if n_floor >= self.config.min_floor_markers:
             pose = self._solve(self._floor_cv, corners, ids)
