@@ -1,0 +1,130 @@
+"""Run folders: smoke runs of each learner, save/load/resume, interruption, bad input."""
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from realant_edu.rl.checkpoint import load_agent, save_agent
+from realant_edu.rl.plot import read_csv
+from realant_edu.rl.train import Run, TrainConfig, make_agent
+
+SMALL = {"hidden": [32, 32, 32], "batch_size": 32}
+
+
+def _cfg(algo, **kw):
+    base = dict(algo=algo, task="stand", episodes=3, random_episodes=1, eval_every=2, eval_episodes=1, threads=1)
+    return TrainConfig(**{**base, **kw})
+
+
+@pytest.mark.parametrize("algo", ["td3", "sac", "redq"])
+def test_smoke_run_of_each_learner(tmp_path, algo):
+    """3 episodes (600 env steps), 40 updates after each but the first: logs, eval, checkpoint."""
+    run = Run.create(tmp_path / algo, _cfg(algo), {**SMALL, "updates_per_episode": 40})
+    run.train(progress=False)
+    rows = read_csv(tmp_path / algo / "metrics.csv")
+    assert rows["episode"].tolist() == [1, 2, 3] and rows["env_steps"].tolist() == [200, 400, 600]
+    np.testing.assert_allclose(rows["minutes"], [10 / 60, 20 / 60, 30 / 60])
+    assert rows["random"].tolist() == [1, 0, 0] and np.all(rows["update_time_s"] > 0)
+    assert np.all(np.isfinite(rows["return"])) and np.all(np.isfinite(rows["true_distance"]))
+    assert run.agent.updates == 3 * 40 and len(run.buffer) == 600
+    ev = read_csv(tmp_path / algo / "eval.csv")
+    assert ev["episode"].tolist() == [2] and np.isfinite(ev["true_speed"]).all()
+    for p in run.agent.parameters():
+        assert torch.isfinite(p).all()
+
+
+@pytest.mark.parametrize("algo", ["td3", "redq"])
+def test_checkpoint_load_gives_identical_next_actions(tmp_path, algo):
+    agent = make_agent(algo, 116, 8, SMALL, seed=3)
+    rng = np.random.default_rng(0)
+    batch = {"obs": rng.normal(size=(32, 116)).astype(np.float32), "act": rng.uniform(-1, 1, (32, 8)).astype(np.float32),
+             "rew": rng.normal(size=32).astype(np.float32), "next_obs": rng.normal(size=(32, 116)).astype(np.float32),
+             "terminated": np.zeros(32, np.float32)}
+    for _ in range(25):  # optimiser moments and step counts are non-trivial
+        agent.update(batch)
+    save_agent(agent, tmp_path / "ck", algo, dataclasses.asdict(agent.cfg))
+    other = make_agent(algo, 116, 8, SMALL, seed=99)
+    load_agent(other, tmp_path / "ck")
+    obs = rng.normal(size=116).astype(np.float32)
+    np.testing.assert_array_equal(other.act(obs, deterministic=True), agent.act(obs, deterministic=True))
+    np.testing.assert_array_equal(other.act(obs), agent.act(obs))  # exploration noise: same generator state
+    agent.update(batch), other.update(batch)  # and the next update is the same
+    for p, q in zip(agent.parameters(), other.parameters()):
+        torch.testing.assert_close(p, q, rtol=0, atol=0)
+
+
+def test_resume_continues_exactly_like_an_uninterrupted_run(tmp_path):
+    cfg = _cfg("td3", episodes=4, eval_every=0)
+    agent_cfg = {**SMALL, "updates_per_episode": 30}
+    whole = Run.create(tmp_path / "whole", cfg, agent_cfg)
+    whole.train(progress=False)
+    part = Run.create(tmp_path / "part", dataclasses.replace(cfg, episodes=2), agent_cfg)
+    part.train(progress=False)
+    resumed = Run.open(tmp_path / "part", episodes=4)
+    resumed.train(progress=False)
+    obs = np.linspace(-1, 1, 116).astype(np.float32)
+    np.testing.assert_array_equal(resumed.agent.act(obs, True), whole.agent.act(obs, True))
+    a = read_csv(tmp_path / "whole" / "metrics.csv")
+    b = read_csv(tmp_path / "part" / "metrics.csv")
+    np.testing.assert_array_equal(a["return"], b["return"])
+
+
+class _Boom(Exception):
+    pass
+
+
+def test_an_exception_mid_block_saves_and_resume_finishes_the_block(tmp_path):
+    cfg = _cfg("td3", episodes=3, eval_every=0)
+    run = Run.create(tmp_path / "r", cfg, {**SMALL, "updates_per_episode": 30})
+    update = run.agent.update
+    calls = {"n": 0}
+
+    def failing_update(batch):
+        calls["n"] += 1
+        if calls["n"] == 45:  # in the middle of episode 2's block
+            raise _Boom("simulated crash")
+        return update(batch)
+
+    run.agent.update = failing_update
+    with pytest.raises(_Boom):
+        run.train(progress=False)
+    meta = json.loads((tmp_path / "r" / "checkpoint.json").read_text())
+    assert meta["loop"]["episodes_done"] == 2 and meta["loop"]["pending_updates"] == 16
+    assert meta["updates"] == 44
+    resumed = Run.open(tmp_path / "r")
+    assert len(resumed.buffer) == 400
+    resumed.train(progress=False)
+    assert resumed.agent.updates == 90
+    rows = read_csv(tmp_path / "r" / "metrics.csv")
+    assert rows["episode"].tolist() == [1, 2, 3]
+
+
+def test_bad_input_errors(tmp_path):
+    cfg = _cfg("td3", episodes=1, eval_every=0)
+    Run.create(tmp_path / "r", cfg, SMALL).train(progress=False)
+    with pytest.raises(FileExistsError, match="already exists: resume it with --resume"):
+        Run.create(tmp_path / "r", cfg, SMALL)
+    with pytest.raises(FileNotFoundError, match="not a run folder"):
+        Run.open(tmp_path / "nothing")
+    with pytest.raises(ValueError, match="unknown task 'jump'"):
+        Run.create(tmp_path / "x", dataclasses.replace(cfg, task="jump"), SMALL)
+    with pytest.raises(ValueError, match="unknown TD3Config field"):
+        Run.create(tmp_path / "y", cfg, {"n_critics": 3})
+    assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
+    # A checkpoint of another architecture: a clear error naming the tensors that differ.
+    other = make_agent("td3", 116, 8, {"hidden": [64, 64, 64]})
+    with pytest.raises(ValueError, match="does not fit this TD3.*build the agent with the checkpoint's config"):
+        load_agent(other, tmp_path / "r" / "checkpoint")
+    with pytest.raises(ValueError, match="does not fit this REDQ"):
+        load_agent(make_agent("redq", 116, 8, SMALL), tmp_path / "r" / "checkpoint")
+    # A corrupt or truncated file.
+    ck = tmp_path / "r" / "checkpoint.safetensors"
+    ck.write_bytes(ck.read_bytes()[:1000])
+    with pytest.raises(ValueError, match="corrupt or truncated"):
+        load_agent(make_agent("td3", 116, 8, SMALL), tmp_path / "r" / "checkpoint")
+    (tmp_path / "r" / "checkpoint.json").write_text("{not json")
+    with pytest.raises(ValueError, match="cannot read checkpoint metadata"):
+        load_agent(make_agent("td3", 116, 8, SMALL), tmp_path / "r" / "checkpoint")
