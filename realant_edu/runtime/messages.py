@@ -130,9 +130,19 @@ POSE = _register(Spec("pose", "pose PUB", "one camera frame's pose of the tracke
     Field("quality", "map", "tracker diagnostics (markers seen, reprojection error px)", optional=True),
 )))
 
+# -- virtual robot ---------------------------------------------------------------------------
+SCENE = _register(Spec("scene", "virtual world PUB", "the simulated body's true state, what a camera would film", (
+    Field("seq", "int", "count since the virtual world started"),
+    Field("stamp", "float", "host time at which the body was in this state", "s"),
+    Field("sim_time", "float", "the simulation's clock", "s"),
+    Field("position", "array", "tracked point (tag plate top centre), world frame", "m", (3,)),
+    Field("rotation", "array", "body-to-world rotation matrix", "-", (3, 3)),
+    _joints("joint_pos", "joint angles", "rad"),
+)))
+
 # -- status of every process ------------------------------------------------------------
 STATUS = _register(Spec("status", "any PUB", "a process's heartbeat with its counters, about 2 Hz", (
-    Field("process", "str", "control | pose | rollout"),
+    Field("process", "str", "control | pose | rollout | virtual"),
     Field("stamp", "float", "sender's time", "s"),
     Field("pid", "int", "the process id"),
     Field("state", "str", "starting | ready | running | fault | stopping"),
@@ -147,7 +157,8 @@ EPISODE_REQUEST = _register(Spec("episode_request", "rollout REP", "run one epis
     Field("policy", "str", "random (uniform actions) | actor (the weights given)"),
     Field("weights", "bytes", "the actor's state_dict as safetensors bytes", optional=True),
     Field("actor", "map", "actor architecture: kind, obs_dim, act_dim, hidden, dense", optional=True),
-    Field("exploration_noise", "float", "std of Gaussian noise added to the actor's actions", "action units"),
+    Field("exploration_noise", "float", "std of Gaussian noise added to a deterministic actor's actions", "action units"),
+    Field("deterministic", "bool", "a Gaussian actor acts with its mean (else it samples)"),
     Field("seed", "int", "seed of the server's generator for this episode"),
     Field("steps", "int", "steps in the episode (200 is 10 s)"),
     Field("reset", "str", "prompt (hold the reset pose, ask a person) | hold (hold it, no prompt) | none"),

@@ -24,11 +24,12 @@ from realant_edu.runtime import messages
 log = logging.getLogger("realant.runtime")
 
 # The default ports, defined once (a clash: pass other addresses).
-PORT_CONTROL_PUB = 5561
-PORT_CONTROL_SUB = 5562
-PORT_POSE_PUB = 5563
 PORT_ROLLOUT_REP = 5555
-PORT_ROLLOUT_PUB = 5564
+PORT_CONTROL_PUB = 5571
+PORT_CONTROL_SUB = 5572
+PORT_POSE_PUB = 5573
+PORT_ROLLOUT_PUB = 5574
+PORT_SCENE_PUB = 5575
 
 
 @dataclass(frozen=True)
@@ -47,6 +48,8 @@ class Addresses:
     """rollout server: episode requests (REP, bound by rollout)"""
     rollout_pub: str = f"tcp://127.0.0.1:{PORT_ROLLOUT_PUB}"
     """rollout server: status and episode progress (PUB, bound by rollout)"""
+    scene_pub: str = f"tcp://127.0.0.1:{PORT_SCENE_PUB}"
+    """virtual robot only: the simulated body's true state, for the synthetic camera (PUB)"""
 
     def to_dict(self) -> dict[str, str]:
         return asdict(self)
@@ -61,8 +64,8 @@ class Addresses:
 
     @classmethod
     def free_loopback(cls) -> "Addresses":
-        """Five free loopback ports (tests, and a second robot on one machine)."""
-        return cls(*(f"tcp://127.0.0.1:{p}" for p in free_ports(5)))
+        """Free loopback ports (tests, and a second robot on one machine)."""
+        return cls(*(f"tcp://127.0.0.1:{p}" for p in free_ports(len(fields(cls)))))
 
     def as_args(self) -> list[str]:
         """Command-line options that give a child process these addresses."""

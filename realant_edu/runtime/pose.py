@@ -1,0 +1,142 @@
+"""The pose process: camera frames -> the vision engineer's tracker -> ``pose`` messages.
+
+The tracker is :class:`realant_edu.vision.tracker.PoseTracker`; the frames come from a
+webcam (:mod:`realant_edu.vision.capture`) or, on the virtual robot, from
+:class:`realant_edu.vision.synthetic.SyntheticCamera` rendering the ``scene`` messages of
+the virtual world at the camera's frame rate. Either way every frame gives one ``pose``
+message (``found=False`` when the tag was not seen), stamped with its capture time.
+
+    python -m realant_edu.runtime.pose --camera 0 [--calibration cam.yaml]
+    python -m realant_edu.runtime.pose --virtual [--fps 30]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Iterator
+
+import numpy as np
+import zmq
+
+from realant_edu.runtime import messages
+from realant_edu.runtime.service import Heartbeat, setup_logging, stop_on_signals
+from realant_edu.runtime.transport import Addresses, Receiver, add_address_arguments, addresses_from_args, \
+    open_socket, send
+
+VIRTUAL_FPS = 30.0  # a webcam's rate; rendering and tracking a 1280x720 frame take ~13 ms here
+
+
+class SceneFrames:
+    """Frames of the virtual robot: the newest ``scene`` state rendered by the synthetic camera."""
+
+    def __init__(self, context: zmq.Context, scene_pub: str, camera, fps: float = VIRTUAL_FPS, stop=None) -> None:
+        self.sock = open_socket(context, zmq.SUB, scene_pub, bind=False, subscribe=("scene",))
+        self.scene = Receiver(self.sock, ("scene",), "pose scene")
+        self.camera, self.fps, self.stop = camera, fps, stop
+        self.state: dict | None = None
+
+    def __iter__(self) -> Iterator[tuple[float, np.ndarray]]:
+        next_t = messages.now()
+        while self.stop is None or not self.stop.is_set():
+            next_t += 1.0 / self.fps
+            delay = next_t - messages.now()
+            if delay > 0:
+                self.sock.poll(int(delay * 1000))
+            else:
+                next_t = messages.now()  # behind: drop the frame rather than bunch frames up
+            for _, body in self.scene.drain():
+                self.state = body
+            if self.state is None:
+                continue
+            s = self.state
+            yield float(s["stamp"]), self.camera.render(s["position"], s["rotation"], s["joint_pos"])
+
+    def close(self) -> None:
+        self.sock.close(linger=0)
+
+
+def pose_fields(seq: int, result, published: float) -> dict:
+    """The ``pose`` message of one :class:`~realant_edu.vision.tracker.TrackResult`."""
+    s = result.sample
+    quality = {"reason": result.reason, "robot_markers": int(result.robot_markers),
+               "floor_markers": int(result.floor_markers)}
+    if result.reprojection_px is not None:
+        quality["reprojection_px"] = float(result.reprojection_px)
+    return dict(seq=seq, stamp=float(s.t), found=bool(s.ok), position=None if s.position is None else np.asarray(s.position, np.float64),
+                rotation=None if s.rotation is None else np.asarray(s.rotation, np.float64),
+                latency=float(published - s.t), quality=quality)
+
+
+def run(addresses: Addresses, virtual: bool, camera_index: int = 0, calibration: str | None = None,
+        fps: float = VIRTUAL_FPS, keys: str | None = None, stop=None) -> int:
+    log = setup_logging("pose")
+    stop = stop or stop_on_signals()
+    from realant_edu.runtime.transport import Security
+    from realant_edu.vision.calibration import CameraCalibration
+    from realant_edu.vision.tracker import PoseTracker
+
+    ctx = zmq.Context()
+    security = Security(keys, ctx) if keys else None
+    pub = open_socket(ctx, zmq.PUB, addresses.pose_pub, bind=True, security=security)
+    beat = Heartbeat(pub, "pose")
+    counters = {"frames": 0, "found": 0, "fps": 0.0, "last_reason": ""}
+    cal = CameraCalibration.load(calibration) if calibration else CameraCalibration.ideal()
+    tracker = PoseTracker(cal)
+    cap = scene = None
+    try:
+        if virtual:
+            from realant_edu.vision.synthetic import SyntheticCamera
+
+            scene = SceneFrames(ctx, addresses.scene_pub, SyntheticCamera(cal, rng=np.random.default_rng(0)), fps, stop)
+            frames: Iterator = iter(scene)
+            log.info("synthetic camera on the scene at %s, %.0f fps; poses on %s", addresses.scene_pub, fps,
+                     addresses.pose_pub)
+        else:
+            from realant_edu.vision.capture import CameraSettings, camera_frames, describe_camera, open_camera
+
+            cap = open_camera(CameraSettings(index=camera_index, width=cal.image_size[0], height=cal.image_size[1]))
+            log.info("camera %d: %s; poses on %s", camera_index, describe_camera(cap), addresses.pose_pub)
+            frames = camera_frames(cap, clock=messages.now)
+        rate_t, rate_n = messages.now(), 0
+        beat("running", counters, force=True)
+        for seq, (t, image) in enumerate(frames):
+            if stop.is_set():
+                break
+            result = tracker.track(image, t)
+            send(pub, "pose", **pose_fields(seq, result, messages.now()))
+            counters["frames"] += 1
+            counters["found"] += int(result.sample.ok)
+            counters["last_reason"] = result.reason
+            rate_n += 1
+            if messages.now() - rate_t >= 1.0:
+                counters["fps"] = round(rate_n / (messages.now() - rate_t), 1)
+                rate_t, rate_n = messages.now(), 0
+            beat("running", counters)
+    finally:
+        if cap is not None:
+            cap.release()
+        if scene is not None:
+            scene.close()
+        pub.close(linger=0)
+        if security is not None:
+            security.close()
+        ctx.term()
+        log.info("pose process stopped after %d frames (%d with a pose)", counters["frames"], counters["found"])
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m realant_edu.runtime.pose", description=__doc__.split("\n")[0])
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--camera", type=int, help="webcam index")
+    src.add_argument("--virtual", action="store_true", help="film the virtual robot's scene with the synthetic camera")
+    p.add_argument("--calibration", help="camera calibration file (realant camera calibrate); default: ideal 1280x720")
+    p.add_argument("--fps", type=float, default=VIRTUAL_FPS, help="virtual camera frame rate")
+    add_address_arguments(p)
+    args = p.parse_args(argv)
+    return run(addresses_from_args(args), args.virtual, args.camera or 0, args.calibration, args.fps, args.keys)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
