@@ -45,8 +45,10 @@ module top_cuts() {
     for (x = [-h, h], y = [-h, h]) translate([x, y]) circle(d = m3_clearance, $fn = hole_facets);
 }
 
+// The board lies along the plate's diagonal, i.e. along the body's x axis, with its USB end
+// towards the back corner (plate -x, +y), between the two rear legs.
 module bottom_cuts() {
-    for (x = [-1, 1], y = [-1, 1])
+    rotate(-45) for (x = [-1, 1], y = [-1, 1])
         translate([x * board_hole_pitch[0] / 2, y * board_hole_pitch[1] / 2]) circle(d = m2_clearance, $fn = hole_facets);
 }
 

@@ -25,7 +25,7 @@ SERVO_HOLE_INSET = 4.0  # NOMINAL: mounting holes in from the servo footprint's 
 CABLE_SLOT = (10.0, 5.0)  # slot beside each hip servo for its 3-pin cable (length, width)
 CABLE_SLOT_RADIUS = 34.0  # slot centre from the plate centre, along the leg's side
 CENTRE_HOLE_DIAMETER = 22.0  # top plate: cable and USB access in the middle
-BOARD_HOLE_PITCH = (56.0, 20.0)  # NOMINAL: OpenCM9.04 mounting holes (along, across the board)
+BOARD_HOLE_PITCH = (56.0, 20.0)  # NOMINAL: OpenCM9.04 mounting holes (along, across the board), along the body x axis
 TAG_HOLE_INSET = 6.0  # tag plate holes in from its corners (M3), matched on the top plate
 
 # Printed legs (the ankle servo's horn bolts to the leg's side face)
