@@ -1,0 +1,258 @@
+# Lesson 02 source (built into notebooks/02_servo_control.ipynb by `realant course build`).
+# %% [markdown]
+# # Lesson 02 - Servo control: Dynamixel Protocol 1.0 by hand
+#
+# Each of RealAnt's joints is a Dynamixel AX-12A: a motor, a gearbox, a position sensor
+# and a small microcontroller in one box. All eight share one three-wire bus (ground,
+# 12 V, data) at 1 Mbit/s, and the OpenCM9.04 board talks to them in **Dynamixel Protocol
+# 1.0**: short byte packets that read or write registers in each servo's control table.
+# In this lesson you build those packets by hand, send them to an emulated servo that
+# answers exactly as an AX-12A does, and then watch a simulated servo follow a step and
+# run into its torque limit.
+#
+# **Time:** about 60 minutes. **You need:** nothing but this notebook (a real board and
+# servo are optional; lesson 09 uses them).
+
+# %%
+import math
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from realant_edu import robot
+from realant_edu.course import check, fast_mode, written_for
+from realant_edu.hardware import ax12
+from realant_edu.hardware import protocol
+
+written_for("0.1.0")
+
+# %% [markdown]
+# ## 1. Anatomy of a packet
+#
+# An instruction packet (board to servo) and a status packet (servo to board) share one
+# layout:
+#
+# | bytes | FF FF | ID | LENGTH | INSTRUCTION (or ERROR) | PARAM 1 ... PARAM N | CHECKSUM |
+# |---|---|---|---|---|---|---|
+# | meaning | header | servo 0..252, 254 = all | N + 2 | what to do (or what went wrong) | addresses, data | see below |
+#
+# The **checksum** protects the packet: add up ID, LENGTH, INSTRUCTION and all parameters,
+# take the bitwise complement (`~`) of that sum, and keep its lowest byte (`& 0xFF`). The
+# header is not part of it. A servo that receives a packet whose checksum does not match
+# ignores it (and reports a checksum error when asked).
+#
+# The instructions you need: PING (0x01), READ (0x02: address, how many bytes) and WRITE
+# (0x03: address, then the bytes to write). Multi-byte values are **little-endian**: low
+# byte first.
+#
+# **Exercise 02.1.** Write `my_checksum(body)`: `body` holds the bytes ID, LENGTH,
+# INSTRUCTION and the parameters; return the checksum as an int 0..255.
+
+# %% solution l02_checksum
+def my_checksum(body):
+    ### BEGIN SOLUTION
+    return (~sum(body)) & 0xFF
+    ### END SOLUTION
+
+# %%
+checksum = check("l02_checksum", my_checksum).or_reference()
+print(f"checksum of READ temperature from servo 1: {checksum(bytes([0x01, 0x04, 0x02, 0x2B, 0x01])):#04x}")
+
+# %% test l02_checksum 1
+result = check("l02_checksum", my_checksum, quiet=True)
+assert result, result.verdict
+### BEGIN HIDDEN TESTS
+result = check("l02_checksum", my_checksum, seed=1729, quiet=True)
+assert result, result.verdict
+### END HIDDEN TESTS
+
+# %% [markdown]
+# **Exercise 02.2.** Write `my_write_packet(servo_id, address, data)`: the complete WRITE
+# instruction packet (as `bytes`) that writes the bytes `data` into the control table of
+# servo `servo_id`, starting at `address`. The parameters are the address followed by the
+# data. You may use `checksum` from above.
+
+# %% solution l02_write_packet
+def my_write_packet(servo_id, address, data):
+    ### BEGIN SOLUTION
+    params = bytes([address]) + bytes(data)
+    body = bytes([servo_id, len(params) + 2, 0x03]) + params
+    return b"\xff\xff" + body + bytes([checksum(body)])
+    ### END SOLUTION
+
+# %%
+write_packet = check("l02_write_packet", my_write_packet).or_reference()
+print("torque on for servo 1:", write_packet(1, robot.ADDR_TORQUE_ENABLE, bytes([1])).hex(" "))
+
+# %% test l02_write_packet 2
+result = check("l02_write_packet", my_write_packet, quiet=True)
+assert result, result.verdict
+### BEGIN HIDDEN TESTS
+result = check("l02_write_packet", my_write_packet, seed=1729, quiet=True)
+assert result, result.verdict
+### END HIDDEN TESTS
+
+# %% [markdown]
+# ## 2. Units: from an angle to a register
+#
+# The goal-position register (address 30, two bytes) counts 0..1023 over 300 degrees, with
+# 512 at the centre: one unit is 300/1023 = 0.293 deg. `robot.SERVO_RAD_PER_UNIT` holds it
+# in radians.
+#
+# **Exercise 02.3.** Write `my_goal_position_packet(servo_id, angle)`: the WRITE packet that
+# sends servo `servo_id` to `angle` radians from its centre (counter-clockwise positive).
+# Round to the nearest unit and keep the result in 0..1023.
+
+# %% solution l02_goal_position
+def my_goal_position_packet(servo_id, angle):
+    ### BEGIN SOLUTION
+    units = round(angle / robot.SERVO_RAD_PER_UNIT + robot.SERVO_CENTRE)
+    units = min(max(units, 0), robot.SERVO_UNITS_MAX)
+    return write_packet(servo_id, robot.ADDR_GOAL_POSITION, bytes([units & 0xFF, units >> 8]))
+    ### END SOLUTION
+
+# %%
+goal_position_packet = check("l02_goal_position", my_goal_position_packet).or_reference()
+print("servo 2 to +60 deg:", goal_position_packet(2, math.radians(60)).hex(" "))
+
+# %% test l02_goal_position 1
+result = check("l02_goal_position", my_goal_position_packet, quiet=True)
+assert result, result.verdict
+### BEGIN HIDDEN TESTS
+result = check("l02_goal_position", my_goal_position_packet, seed=1729, quiet=True)
+assert result, result.verdict
+### END HIDDEN TESTS
+
+# %% [markdown]
+# The library's versions are `protocol.checksum`, `protocol.write` and, for the units,
+# `ax12.rad_to_units`; `protocol.read` and `protocol.ping` build the other instructions.
+# A joint angle and a servo angle differ by the calibration (the servo's zero and its
+# direction, lesson 01): `robot.Calibration.angles_to_units` does both steps.
+#
+# ## 3. Talk to a servo
+#
+# `EmulatedAX12` is the logic of an AX-12A: its control table (with the factory values),
+# how it answers packets, and its own safety (it reports errors in the status packet and
+# cuts its torque when it overheats). The virtual robot runs eight of them; here is one,
+# on a bus of its own. Send it your packets and decode what it answers.
+
+# %%
+from realant_edu.hardware.servo_emulator import EmulatedAX12, EmulatedBus
+
+servo = EmulatedAX12(servo_id=1)
+bus = EmulatedBus([servo])
+
+
+def send(packet):
+    """Put a packet on the bus, print it and the decoded answer."""
+    reply = bus.transact(packet)
+    print("sent   ", packet.hex(" "))
+    if not reply:
+        print("  no answer")
+        return None
+    status = protocol.decode(reply)
+    print("answer ", reply.hex(" "), "| error bits:", status.errors or "none", "| params:", status.params.hex(" "))
+    return status
+
+
+send(protocol.ping(1))
+model = send(protocol.read(1, 0, 2))
+print("model number:", int.from_bytes(model.params, "little"), "(12 is an AX-12A)")
+
+# %%
+send(write_packet(1, robot.ADDR_TORQUE_ENABLE, bytes([1])))
+send(goal_position_packet(1, math.radians(45)))
+print("goal position register now:", servo.get("goal_position"), "units")
+temperature = send(protocol.read(1, robot.ADDR_PRESENT_TEMPERATURE, 1))
+print("temperature:", temperature.params[0], "deg C")
+
+# %% [markdown]
+# A corrupted packet is simply ignored: flip one bit and nothing comes back.
+
+# %%
+bad = bytearray(goal_position_packet(1, 0.0))
+bad[6] ^= 0x01
+send(bytes(bad))
+print("goal position register still:", servo.get("goal_position"))
+
+# %% [markdown]
+# The servo protects itself. Above its temperature limit (70 deg C from the factory) it
+# sets the *overheating* bit in every status packet and, because that bit is in its
+# `shutdown` mask, drops its torque. Here we heat the emulated servo by writing its
+# temperature register directly (on a real robot, a policy that pushes a leg against the
+# floor for minutes does this).
+
+# %%
+servo.set("present_temperature", 75)
+send(protocol.ping(1))
+print("torque active:", servo.torque_active())
+servo.set("present_temperature", 40)
+
+# %% [markdown]
+# ## 4. A step response, and the torque limit at work
+#
+# In simulation the servo is modelled as the AX-12A behaves: a position loop whose torque
+# saturates at the torque limit (0.75 N m: the register at half of the 1.5 N m stall
+# torque) and whose speed never exceeds the motor's top speed (6.2 rad/s). Hold the torso
+# in the air, step the front-left ankle from 0 to 60 deg and record it at every 5 ms
+# physics step. The backend's `model` and `data` are plain MuJoCo objects.
+
+# %%
+import mujoco
+
+from realant_edu.sim.mujoco_backend import MujocoBackend
+
+sim = MujocoBackend(hold_torso=True)
+sim.reset("standing", np.zeros(robot.NUM_JOINTS), np.random.default_rng(0))
+target = np.zeros(robot.NUM_JOINTS)
+target[robot.joint_index("fl_ankle")] = math.radians(60)
+sim.data.ctrl[:] = target
+t, angle, torque = [], [], []
+for _ in range(80):
+    mujoco.mj_step(sim.model, sim.data)
+    t.append(sim.data.time)
+    angle.append(sim.data.qpos[sim.joint_qpos_adr][1])
+    torque.append(sim.joint_torque()[1])
+fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 3.5))
+a1.plot(t, np.degrees(angle)); a1.axhline(60, color="k", ls="--"); a1.set_xlabel("time (s)"); a1.set_ylabel("ankle (deg)")
+a1.set_title("step response")
+a2.plot(t, torque); a2.axhline(robot.SERVO_TORQUE_LIMIT, color="r", ls="--", label="torque limit")
+a2.set_xlabel("time (s)"); a2.set_ylabel("drive torque (N m)"); a2.legend(); a2.set_title("the servo's effort")
+plt.show()
+speed = np.max(np.abs(np.gradient(angle, t)))
+print(f"top speed {speed:.2f} rad/s (cap {robot.SERVO_SPEED_CAP_DEFAULT} rad/s)")
+
+# %% [markdown]
+# While the error is large the drive torque sits at the limit and the joint runs at the
+# speed cap; near the goal the torque drops and the joint settles. Now on the floor: lying
+# flat, ask all four ankles for the stand angle, once with the normal torque limit and once
+# with a limit of 0.1 N m. The body weighs 0.71 kg; each ankle has to lift a quarter of it
+# on a lever of up to 0.1 m.
+
+# %%
+from realant_edu.sim.servo import ServoModel
+
+stand = robot.standing_joint_angles()
+heights = {}
+for limit in (robot.SERVO_TORQUE_LIMIT, 0.1):
+    floor = MujocoBackend(servo=ServoModel(torque_limit=limit))
+    m = floor.reset("lying", np.zeros(robot.NUM_JOINTS), np.random.default_rng(0))
+    z = [m.position[2]]
+    for _ in range(40):
+        z.append(floor.step(stand).position[2])
+    heights[limit] = z
+    floor.close()
+for limit, z in heights.items():
+    plt.plot(np.arange(len(z)) * robot.CONTROL_DT, z, label=f"torque limit {limit:.2f} N m")
+plt.axhline(0.12, color="k", ls="--", label="stand goal")
+plt.xlabel("time (s)"); plt.ylabel("tag height (m)"); plt.legend(); plt.show()
+
+# %% [markdown]
+# With too little torque the robot cannot lift itself; the servo does not break, it just
+# stalls at its limit. That is the point of the limit on a robot that learns by trial and
+# error.
+#
+# ## What next
+#
+# Lesson 03 gives the robot eyes: a camera, tags and a pose. The worksheet
+# `worksheets/02_servo_control.md` has packets to decode by hand.
