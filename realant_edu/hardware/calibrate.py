@@ -1,0 +1,59 @@
+"""`realant board calibrate`: find each joint's servo, zero and direction, with a person's help.
+
+With torque off, the person puts one joint at its zero and then turns it the positive way.
+The servo whose position changed most is that joint's servo; its reading at the zero is
+the offset, and the sign of the change is the direction. Servos must answer on IDs 1..8
+(``realant board set-id`` first); which ID sits in which joint is found, not assumed.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from realant_edu import robot
+
+MIN_TURN_UNITS = 30  # about 9 deg: a smaller turn is too small to tell direction reliably
+FRAMES_AVERAGED = 5
+
+ZERO_POSE = {
+    "hip": "the leg pointing straight out along its diagonal, as seen from above",
+    "ankle": "the leg flat, in the plane of the torso",
+}
+POSITIVE_TURN = {
+    "hip": "counter-clockwise as seen from above",
+    "ankle": "foot DOWN (the way that lifts the body)",
+}
+
+
+def _positions(board) -> np.ndarray:
+    board.wait_telemetry(1.0)  # a frame sampled after the person pressed Enter
+    return np.mean([board.wait_telemetry(1.0).raw_position for _ in range(FRAMES_AVERAGED)], axis=0)
+
+
+def calibrate(board, ask: Callable[[str], object] = input, say: Callable[[str], None] = print) -> robot.Calibration:
+    """Walk a person through the eight joints on a connected Board; return the Calibration."""
+    board.torque(False)
+    ids = [int(i) for i in board.config.servo_ids]
+    say("Torque is off: the legs move freely. For each joint, hold the leg where asked and press Enter.")
+    joints: dict[str, robot.JointCalibration] = {}
+    taken: dict[int, str] = {}
+    for name in robot.JOINT_NAMES:
+        part = name.split("_")[1]
+        ask(f"{name}: put it at its ZERO, {ZERO_POSE[part]}; then press Enter ")
+        zero = _positions(board)
+        ask(f"{name}: now turn it about 30 deg {POSITIVE_TURN[part]} and hold it; then press Enter ")
+        turned = _positions(board)
+        delta = turned - zero
+        slot = int(np.argmax(np.abs(delta)))
+        if abs(delta[slot]) < MIN_TURN_UNITS:
+            raise RuntimeError(f"{name}: no servo turned more than {MIN_TURN_UNITS} units (about 9 deg); the "
+                               f"largest change was {delta[slot]:+.0f} units on servo {ids[slot]}. Start again.")
+        if ids[slot] in taken:
+            raise RuntimeError(f"{name}: servo {ids[slot]} moved most, but it was already found in "
+                               f"{taken[ids[slot]]}. Start again, moving only the joint asked for.")
+        taken[ids[slot]] = name
+        joints[name] = robot.JointCalibration(ids[slot], round(float(zero[slot]), 1), 1 if delta[slot] > 0 else -1)
+        say(f"  {name}: servo {ids[slot]}, zero at {zero[slot]:.1f} units, direction {joints[name].direction:+d}")
+    return robot.Calibration(joints)

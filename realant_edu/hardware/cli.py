@@ -1,0 +1,160 @@
+"""`realant board ...`: list ports, run the virtual board, calibrate, set servo IDs, monitor."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+
+def configure(parser: argparse.ArgumentParser):
+    """Add the board sub-commands; return the function that runs them."""
+    parser.add_argument("--list", action="store_true", help="same as `realant board list`")
+    sub = parser.add_subparsers(dest="action")
+
+    p = sub.add_parser("list", help="serial ports that could be a RealAnt board, with what they look like")
+    p.add_argument("--probe", action="store_true", help="also try the RealAnt handshake on each port")
+
+    p = sub.add_parser("virtual", help="run the virtual board (MuJoCo robot) on a pseudo-terminal until Ctrl-C")
+    p.add_argument("--bus", action="store_true", help="raw servo bus (Protocol 1.0, as a U2D2) instead of the board")
+    p.add_argument("--mounting", help="calibration YAML saying how this virtual robot's servos are mounted")
+    p.add_argument("--hold", action="store_true", help="hold the torso in the air")
+    p.add_argument("--seconds", type=float, default=None, help="stop after this long (default: run until Ctrl-C)")
+
+    p = sub.add_parser("calibrate", help="find each joint's servo, zero and direction; write the calibration YAML")
+    p.add_argument("--port", required=True)
+    p.add_argument("--out", default="realant_calibration.yaml", help="where to write it")
+    p.add_argument("--baud", type=int, default=1_000_000)
+
+    p = sub.add_parser("set-id", help="give a servo a new ID, over the direct servo bus (U2D2 / USB2Dynamixel)")
+    p.add_argument("--port", required=True)
+    p.add_argument("--from", dest="old", type=int, required=True, help="its ID now (factory: 1)")
+    p.add_argument("--to", dest="new", type=int, required=True)
+
+    p = sub.add_parser("scan", help="list the servos answering on the direct servo bus")
+    p.add_argument("--port", required=True)
+    p.add_argument("--max-id", type=int, default=20)
+
+    p = sub.add_parser("monitor", help="print the board's telemetry (joint angles, temperatures, flags)")
+    p.add_argument("--port", required=True)
+    p.add_argument("--calibration", help="calibration YAML (default: the documented wiring)")
+    p.add_argument("--seconds", type=float, default=5.0)
+    p.add_argument("--baud", type=int, default=1_000_000)
+    return run
+
+
+def _list(probe: bool) -> int:
+    from realant_edu.hardware.ports import list_ports
+    from realant_edu.hardware.ports import probe as do_probe
+
+    ports = list_ports()
+    if not ports:
+        print("no serial ports found. Plug the board in (USB), or run `realant board virtual` for a virtual one.")
+        return 1
+    for p in ports:
+        line = f"{p.device:20s} {p.description}"
+        if p.guess:
+            line += f"  [{p.guess}]"
+        print(line)
+        if probe:
+            print(f"{'':20s} -> {do_probe(p.device)}")
+    return 0
+
+
+def _virtual(args) -> int:
+    from realant_edu.hardware.virtual_board import VirtualBoard, VirtualServoBus
+    from realant_edu.robot import Calibration
+
+    mounting = Calibration.load(args.mounting) if args.mounting else None
+    cls = VirtualServoBus if args.bus else VirtualBoard
+    with cls(mounting=mounting, hold_torso=args.hold) as v:
+        what = "servo bus (Protocol 1.0, IDs " + ", ".join(str(s.servo_id) for s in v.robot.servos) + ")" \
+            if args.bus else "RealAnt board"
+        print(f"virtual {what} on {v.port}", flush=True)
+        print("connect with e.g. `realant board monitor --port " + v.port + "`; Ctrl-C stops it", flush=True)
+        end = time.monotonic() + args.seconds if args.seconds else None
+        try:
+            while end is None or time.monotonic() < end:
+                time.sleep(0.1)
+        except KeyboardInterrupt:
+            pass
+    return 0
+
+
+def _calibrate(args) -> int:
+    from realant_edu.hardware.calibrate import calibrate
+    from realant_edu.hardware.driver import Board
+
+    with Board(args.port, baud=args.baud) as board:
+        cal = calibrate(board)
+    cal.save(args.out)
+    print(f"wrote {args.out}")
+    return 0
+
+
+def _set_id(args) -> int:
+    from realant_edu.hardware.servo_bus import ServoBusPort
+
+    with ServoBusPort(args.port) as bus:
+        bus.set_id(args.old, args.new)
+    print(f"servo {args.old} is now ID {args.new}")
+    return 0
+
+
+def _scan(args) -> int:
+    from realant_edu.hardware import ax12
+    from realant_edu.hardware.servo_bus import ServoBusPort
+
+    with ServoBusPort(args.port) as bus:
+        found = bus.scan(range(0, args.max_id + 1))
+    for i, model in found.items():
+        print(f"ID {i:3d}: model {model}{' (AX-12A)' if model == ax12.MODEL_NUMBER else ''}")
+    if not found:
+        print(f"no servo answered on IDs 0..{args.max_id}")
+    return 0 if found else 1
+
+
+def _monitor(args) -> int:
+    import numpy as np
+
+    from realant_edu import robot
+    from realant_edu.hardware.driver import Board
+
+    cal = robot.Calibration.load(args.calibration) if args.calibration else None
+    with Board(args.port, cal, baud=args.baud) as board:
+        print(f"{board.info.kind}, firmware {board.info.firmware}, round trip {board.round_trip * 1e3:.2f} ms")
+        end = time.monotonic() + args.seconds
+        while time.monotonic() < end:
+            t = board.wait_telemetry(1.0)
+            print("q deg", np.round(np.degrees(t.joint_pos), 1), "T", t.temperature.astype(int),
+                  f"V {t.voltage.mean():.1f} {t.watchdog}", "hot:" if t.overheated else "", *t.overheated)
+            time.sleep(0.2)
+    return 0
+
+
+def run(args) -> int:
+    """Dispatch `realant board ...`; errors are printed for people, not as tracebacks."""
+    from realant_edu.hardware.driver import BoardError
+    from realant_edu.hardware.servo_bus import ServoBusError
+    from realant_edu.robot import CalibrationError
+
+    action = "list" if args.list else args.action
+    try:
+        if action == "list":
+            return _list(getattr(args, "probe", False))
+        if action == "virtual":
+            return _virtual(args)
+        if action == "calibrate":
+            return _calibrate(args)
+        if action == "set-id":
+            return _set_id(args)
+        if action == "scan":
+            return _scan(args)
+        if action == "monitor":
+            return _monitor(args)
+    except (BoardError, ServoBusError, CalibrationError, ValueError, RuntimeError) as e:
+        print(f"realant board: {e}", file=sys.stderr)
+        return 1
+    print("realant board: choose an action: list, virtual, calibrate, set-id, scan, monitor (see --help)",
+          file=sys.stderr)
+    return 2

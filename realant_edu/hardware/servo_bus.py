@@ -1,0 +1,96 @@
+"""The servo bus itself, driven from the PC through a U2D2 / USB2Dynamixel adapter (or the
+virtual servo bus): Protocol 1.0 over pyserial. For assembly: find servos, set their IDs.
+
+    with ServoBusPort("/dev/ttyUSB0") as bus:
+        print(bus.scan())          # {id: model number}
+        bus.set_id(1, 5)           # the servo with ID 1 becomes ID 5
+"""
+
+from __future__ import annotations
+
+import time
+
+from realant_edu import robot
+from realant_edu.hardware import ax12
+from realant_edu.hardware import protocol as p
+
+
+class ServoBusError(RuntimeError):
+    """A servo did not answer, or answered with an error."""
+
+
+class ServoBusPort:
+    """A Protocol 1.0 master on a serial port (half duplex: one packet, then its answer)."""
+
+    def __init__(self, port: str, baud: int = robot.SERVO_BUS_BAUD, timeout: float = 0.02) -> None:
+        import serial
+
+        try:
+            self._serial = serial.Serial(port, baud, timeout=timeout)
+        except (serial.SerialException, OSError) as e:
+            raise ServoBusError(f"cannot open {port}: {e} (see `realant board --list`)") from None
+        self.port, self.timeout = port, timeout
+        self._reader = p.PacketReader()
+
+    def transact(self, packet: bytes, expect_reply: bool = True) -> p.Packet | None:
+        """Send one instruction packet and wait for its status packet (None if none came)."""
+        self._serial.reset_input_buffer()
+        self._serial.write(packet)
+        if not expect_reply:
+            return None
+        end = time.monotonic() + self.timeout
+        while time.monotonic() < end:
+            data = self._serial.read(max(1, self._serial.in_waiting))
+            got = self._reader.feed(data)
+            if got:
+                return got[0]
+        return None
+
+    def ping(self, servo_id: int) -> bool:
+        return self.transact(p.ping(servo_id)) is not None
+
+    def read(self, servo_id: int, name: str) -> int:
+        reg = ax12.register(name)
+        reply = self.transact(p.read(servo_id, reg.address, reg.size))
+        if reply is None or len(reply.params) != reg.size:
+            raise ServoBusError(f"servo {servo_id} did not answer a read of {name} on {self.port}")
+        return int.from_bytes(reply.params, "little")
+
+    def write(self, servo_id: int, name: str, value: int) -> None:
+        reg = ax12.register(name)
+        if not reg.writable:
+            raise ServoBusError(f"{name} is read-only")
+        reply = self.transact(p.write(servo_id, reg.address, p.le_bytes(value, reg.size)))
+        if reply is None:
+            raise ServoBusError(f"servo {servo_id} did not acknowledge writing {name}={value} on {self.port}")
+        if reply.code:
+            raise ServoBusError(f"servo {servo_id} reported {p.decode_errors(reply.code)} writing {name}={value}")
+
+    def scan(self, ids=range(0, p.MAX_ID + 1)) -> dict[int, int]:
+        """IDs that answer a PING, with their model number (12 for an AX-12A)."""
+        found = {}
+        for i in ids:
+            if self.ping(i):
+                found[i] = self.read(i, "model_number")
+        return found
+
+    def set_id(self, old: int, new: int) -> None:
+        """Give the servo with ID ``old`` the ID ``new`` (refuses if ``new`` is taken)."""
+        if not 0 <= new <= p.MAX_ID:
+            raise ValueError(f"new ID {new} is outside 0..{p.MAX_ID}")
+        if not self.ping(old):
+            raise ServoBusError(f"no servo with ID {old} answers on {self.port} (`realant board scan --direct`)")
+        if old != new and self.ping(new):
+            raise ServoBusError(f"ID {new} is already taken on {self.port}: connect one servo at a time")
+        self.write(old, "id", new)
+        if not self.ping(new):
+            raise ServoBusError(f"the servo did not answer as ID {new} after the change")
+
+    def close(self) -> None:
+        self._serial.close()
+
+    def __enter__(self) -> "ServoBusPort":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

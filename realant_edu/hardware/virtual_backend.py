@@ -1,0 +1,112 @@
+"""``backend="virtual"``: the real board driver, over a real pty, against the virtual board.
+
+Every step goes the way it goes on the robot: the set-points leave through
+:class:`~realant_edu.hardware.driver.Board` as link frames, the virtual board's firmware
+rules clamp them and sync-write them to the emulated AX-12As, the MuJoCo body moves in
+real time, and the joint readings come back as telemetry. ``step()`` holds the robot's
+real 20 Hz pace (it sleeps out the rest of the 50 ms).
+
+Poses: until the camera tracking runs on the synthetic camera, the torso pose comes
+straight from the simulator, so this backend says ``simulated = True`` and the env adds
+its latency and noise, as for the plain sims. (The runtime/tracking work switches the
+pose to the synthetic camera and then sets it to False.)
+
+Keyword arguments (all optional):
+
+================ ============================ ===============================================
+argument         default                      meaning
+================ ============================ ===============================================
+friction         sim.base default (0.8)       floor sliding friction
+servo            ServoModel()                 the simulated AX-12A
+hold_torso       False                        torso welded in the air (contract tests)
+mounting         Calibration.default()        how the virtual robot's servos are mounted
+calibration      = mounting                   what the driver believes (a calibration file)
+telemetry_hz     100                          asked of the board
+realtime         True                         sleep to hold 50 ms a step (False: as fast
+                                              as the link allows, still real time inside)
+================ ============================ ===============================================
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from realant_edu import robot
+from realant_edu.sim.base import DEFAULT_FLOOR_FRICTION, Backend, Measurement, StartPose
+from realant_edu.sim.servo import ServoModel
+
+
+class VirtualBackend(Backend):
+    """RealAnt on the virtual board, through the real driver (see the module docstring)."""
+
+    name = "virtual"
+    simulated = True  # poses from the simulator for now (see the module docstring)
+
+    def __init__(self, *, friction: float = DEFAULT_FLOOR_FRICTION, servo: ServoModel = ServoModel(),
+                 hold_torso: bool = False, mounting: robot.Calibration | None = None,
+                 calibration: robot.Calibration | None = None, telemetry_hz: int = 100,
+                 realtime: bool = True) -> None:
+        from realant_edu.hardware.driver import Board
+        from realant_edu.hardware.virtual_board import VirtualBoard
+
+        self.board = VirtualBoard(friction=friction, servo=servo, hold_torso=hold_torso, mounting=mounting)
+        self.board.start()
+        self.robot = self.board.robot
+        try:
+            self.driver = Board(self.board.port, calibration if calibration is not None else self.robot.mounting,
+                                telemetry_hz=telemetry_hz)
+        except BaseException:
+            self.board.stop()
+            raise
+        self.realtime = realtime
+        self._t_reset = time.monotonic()
+        self._next = self._t_reset
+
+    def reset(self, start: StartPose, joint_angles: np.ndarray, rng: np.random.Generator) -> Measurement:
+        """Place the simulated body in the start pose, torque on, holding ``joint_angles``."""
+        q = np.asarray(joint_angles, dtype=np.float64)
+        self.driver.torque(False)
+        self.robot.reset(start, q, rng)
+        self.driver.torque(True)
+        self.driver.set_targets(q)
+        self.driver.wait_telemetry()
+        self._t_reset = time.monotonic()
+        self._next = self._t_reset + robot.CONTROL_DT
+        return self._measure()
+
+    def step(self, joint_targets: np.ndarray) -> Measurement:
+        """Send the set-points, wait out the control period (50 ms), and measure."""
+        self.driver.set_targets(joint_targets)
+        if self.realtime:
+            delay = self._next - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+            self._next = max(self._next + robot.CONTROL_DT, time.monotonic())
+        return self._measure()
+
+    def _measure(self) -> Measurement:
+        t = self.driver.wait_telemetry()
+        with self.robot.lock:
+            sim = self.robot.sim.measure()
+        return Measurement(
+            time=t.host_time - self._t_reset,
+            joint_pos=t.joint_pos.copy(),
+            joint_vel=t.joint_vel.copy(),
+            position=sim.position,
+            rotation=sim.rotation,
+            pose_time=t.host_time - self._t_reset,
+            true_velocity=sim.true_velocity,
+            true_rpy_rate=sim.true_rpy_rate,
+            extra={"joint_torque": t.joint_torque.copy(), "temperature": t.temperature.copy(),
+                   "voltage": t.voltage.copy(), "board_flags": t.board_flags, "telemetry_latency": t.latency,
+                   "true_joint_pos": sim.joint_pos},
+        )
+
+    def close(self) -> None:
+        """Torque off, close the driver, stop the virtual board."""
+        try:
+            self.driver.close()
+        finally:
+            self.board.stop()

@@ -1,0 +1,254 @@
+"""The virtual board: the RealAnt firmware on a pseudo-terminal, with the servos and the
+body simulated by the MuJoCo model, in real time.
+
+Three layers, each the same as on the robot:
+
+- :class:`VirtualRobot`: the body (``MujocoBackend``'s model) and eight emulated AX-12As
+  (:class:`~realant_edu.hardware.servo_emulator.EmulatedAX12`). Each 5 ms physics step
+  the servos' registers drive the actuators (goal position, torque enable, torque limit)
+  and the simulated joints fill the present_* registers. ``mounting`` says how the servos
+  sit in this robot (IDs, zero offsets, directions): the physical truth a calibration
+  file has to describe.
+- :class:`VirtualBoard`: the firmware's rules (:class:`~realant_edu.hardware.board_core.BoardCore`,
+  the Python twin of the C++ core) talking Protocol 1.0 packets to those servos and the
+  host link on a pty. The board driver cannot tell it from an OpenCM9.04 (only the
+  HELLO reply's board kind says "virtual board").
+- :class:`VirtualServoBus`: the servos themselves on a pty (raw Protocol 1.0, as behind a
+  U2D2 or USB2Dynamixel adapter), for dynamixel-sdk, ``realant board set-id`` and scans.
+
+What is not simulated: servo temperature stays at ``ambient_c`` (plus what a test injects
+with :meth:`VirtualBoard.inject_temperature`), the supply stays at ``supply_v``, and the
+moving-speed register is ignored (0, "full speed", is all the firmware uses).
+"""
+
+from __future__ import annotations
+
+import os
+import select
+import threading
+import time
+import tty
+
+import numpy as np
+
+from realant_edu import robot
+from realant_edu.hardware import ax12
+from realant_edu.hardware.board_core import BoardCore
+from realant_edu.hardware.servo_emulator import EmulatedAX12, EmulatedBus, PacketServoBus
+from realant_edu.sim.base import DEFAULT_FLOOR_FRICTION, PHYSICS_TIMESTEP
+from realant_edu.sim.servo import ServoModel
+
+BOARD_KIND_VIRTUAL = 1
+MAX_CATCH_UP = 0.1  # s: further behind real time than this, the simulation skips ahead
+
+
+class VirtualRobot:
+    """The simulated body and its eight emulated servos (thread-safe through ``lock``)."""
+
+    def __init__(self, friction: float = DEFAULT_FLOOR_FRICTION, servo: ServoModel = ServoModel(),
+                 hold_torso: bool = False, mounting: robot.Calibration | None = None,
+                 ambient_c: float = 30.0, supply_v: float = 12.0) -> None:
+        import mujoco
+
+        from realant_edu.sim.mujoco_backend import MujocoBackend
+
+        self._mj = mujoco
+        self.sim = MujocoBackend(friction=friction, servo=servo, hold_torso=hold_torso)
+        self.mounting = mounting or robot.Calibration.default()
+        self.servo_model = servo
+        self.servos = [EmulatedAX12(int(i)) for i in self.mounting.servo_ids]  # joint order
+        self.bus = EmulatedBus(self.servos)
+        self.lock = threading.RLock()
+        self.ambient_c, self.supply_v = ambient_c, supply_v
+        self.extra_heat = np.zeros(robot.NUM_JOINTS)  # deg C over ambient, per joint (injected)
+        m = self.sim.model
+        self._gain = m.actuator_gainprm[:, 0].copy()
+        self._bias = m.actuator_biasprm[:, :3].copy()
+        self.overruns = 0  # times the simulation fell too far behind real time and skipped
+        self._write_present()
+
+    @property
+    def time(self) -> float:
+        return float(self.sim.data.time)
+
+    def servo_for_joint(self, joint: int | str) -> EmulatedAX12:
+        k = robot.joint_index(joint) if isinstance(joint, str) else int(joint)
+        return self.servos[k]
+
+    def reset(self, start, joint_angles, rng) -> None:
+        """Reset the body to a start pose (servos keep their registers; goals follow the pose)."""
+        with self.lock:
+            self.sim.reset(start, joint_angles, rng)
+            goals = self.mounting.angles_to_units(joint_angles)
+            for servo, g in zip(self.servos, goals):
+                servo.set("goal_position", int(g))
+            self._write_present()
+
+    def step(self) -> None:
+        """One physics step (5 ms): registers -> actuators, simulate, joints -> registers."""
+        m, d = self.sim.model, self.sim.data
+        goals = np.array([s.get("goal_position") for s in self.servos], dtype=np.float64)
+        d.ctrl[:] = self.mounting.units_to_angles(goals)
+        for j, s in enumerate(self.servos):
+            on = s.torque_active()
+            m.actuator_gainprm[j, 0] = self._gain[j] if on else 0.0
+            m.actuator_biasprm[j, :3] = self._bias[j] if on else 0.0
+            register = min(s.get("torque_limit"), s.get("max_torque"))
+            limit = self.servo_model.torque_limit * register / robot.SERVO_TORQUE_LIMIT_REGISTER
+            m.actuator_forcerange[j] = (-limit, limit)
+        self._mj.mj_step(m, d)
+        self._write_present()
+
+    def advance_to(self, t: float) -> None:
+        """Step until simulated time reaches ``t`` (s, this robot's clock)."""
+        if t - self.time > MAX_CATCH_UP:
+            self.overruns += 1
+            self.sim.data.time = t - PHYSICS_TIMESTEP
+        while self.time + PHYSICS_TIMESTEP <= t + 1e-9:
+            self.step()
+
+    def _write_present(self) -> None:
+        d, sim = self.sim.data, self.sim
+        q = d.qpos[sim.joint_qpos_adr]
+        units = self.mounting.angles_to_units(q)
+        direction = self.mounting.directions
+        qd = d.qvel[sim.joint_dof_adr] * direction
+        tau = sim.joint_torque() * direction
+        for j, s in enumerate(self.servos):
+            s.set("present_position", int(units[j]))
+            s.set("present_speed", ax12.rad_s_to_speed(qd[j]))
+            s.set("present_load", ax12.torque_to_load(tau[j]))
+            s.set("present_voltage", int(round(self.supply_v / robot.SERVO_VOLTS_PER_UNIT)))
+            s.set("present_temperature", int(round(self.ambient_c + self.extra_heat[j])))
+            s.set("moving", int(abs(qd[j]) > 0.05))
+
+
+class _PtyRunner:
+    """A pty and a thread that serves it in real time alongside a VirtualRobot."""
+
+    def __init__(self, robot_: VirtualRobot | None, robot_kwargs: dict) -> None:
+        self.robot = robot_ or VirtualRobot(**robot_kwargs)
+        self._master, self._slave = os.openpty()
+        tty.setraw(self._slave)
+        os.set_blocking(self._master, False)
+        self.port = os.ttyname(self._slave)
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self.dropped_output = 0  # bytes nobody read (as a USB port with no reader drops them)
+        self._t0 = time.monotonic() - self.robot.time
+
+    def start(self) -> str:
+        """Start serving; returns the port name (e.g. /dev/pts/5)."""
+        self._thread = threading.Thread(target=self._run, name=f"{type(self).__name__}({self.port})", daemon=True)
+        self._thread.start()
+        return self.port
+
+    def now(self) -> float:
+        return time.monotonic() - self._t0
+
+    def _write(self, data: bytes) -> None:
+        try:
+            os.write(self._master, data)
+        except BlockingIOError:
+            self.dropped_output += len(data)
+        except OSError:
+            pass
+
+    def _run(self) -> None:
+        self._begin()
+        while not self._stop.is_set():
+            try:
+                ready, _, _ = select.select([self._master], [], [], 0.001)
+                data = os.read(self._master, 4096) if ready else b""
+            except (OSError, ValueError):
+                data = b""
+                if self._stop.is_set():
+                    break
+            with self.robot.lock:
+                t = self.now()
+                if t - self.robot.time > MAX_CATCH_UP:  # keep the board clock and the sim together
+                    self._t0 += t - self.robot.time - MAX_CATCH_UP
+                    t = self.now()
+                self.robot.advance_to(t)
+                out = self._serve(data, t)
+            if out:
+                self._write(out)
+
+    def _begin(self) -> None:
+        pass
+
+    def _serve(self, data: bytes, t: float) -> bytes:
+        raise NotImplementedError
+
+    def stop(self) -> None:
+        """Stop and close the pty, as if the cable were pulled out."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(2.0)
+        for fd in (self._master, self._slave):
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+
+    def __enter__(self):
+        if self._thread is None:
+            self.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+
+class VirtualBoard(_PtyRunner):
+    """The RealAnt firmware on a pty: same link protocol, same safety rules, same telemetry.
+
+    ``VirtualBoard(mounting=..., friction=..., servo=..., hold_torso=...)`` builds its own
+    :class:`VirtualRobot` from the keyword arguments, or pass ``robot=``. Use as a context
+    manager, or ``start()`` (returns the port) and ``stop()``.
+    """
+
+    def __init__(self, robot: VirtualRobot | None = None, **robot_kwargs) -> None:
+        super().__init__(robot, robot_kwargs)
+        self._out = bytearray()
+        self.core = BoardCore(PacketServoBus(self.robot.bus), self._out.extend, board_kind=BOARD_KIND_VIRTUAL)
+
+    def _us(self, t: float) -> int:
+        return int(t * 1e6)
+
+    def _begin(self) -> None:
+        with self.robot.lock:
+            self.core.begin(self._us(self.now()))
+            out = bytes(self._out)
+            self._out.clear()
+        self._write(out)
+
+    def _serve(self, data: bytes, t: float) -> bytes:
+        us = self._us(t)
+        if data:
+            self.core.receive(data, us)
+        self.core.tick(us)
+        out = bytes(self._out)
+        self._out.clear()
+        return out
+
+    def inject_temperature(self, joint: int | str, celsius: float) -> None:
+        """Make one joint's servo read ``celsius`` (a fault injection: there is no thermal model)."""
+        k = robot.joint_index(joint) if isinstance(joint, str) else int(joint)
+        with self.robot.lock:
+            self.robot.extra_heat[k] = celsius - self.robot.ambient_c
+
+    def silence_servo(self, joint: int | str, silent: bool = True) -> None:
+        """Make one joint's servo stop answering (or answer again)."""
+        with self.robot.lock:
+            self.robot.servo_for_joint(joint).answering = not silent
+
+
+class VirtualServoBus(_PtyRunner):
+    """The eight emulated AX-12As on a pty, raw Protocol 1.0 (what a U2D2 adapter gives)."""
+
+    def __init__(self, robot: VirtualRobot | None = None, **robot_kwargs) -> None:
+        super().__init__(robot, robot_kwargs)
+
+    def _serve(self, data: bytes, t: float) -> bytes:
+        return self.robot.bus.transact(data) if data else b""
