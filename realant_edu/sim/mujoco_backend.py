@@ -63,7 +63,7 @@ class MujocoBackend(Backend):
 
     Public: ``model`` and ``data`` (``mujoco.MjModel`` / ``MjData``), ``joint_qpos_adr`` and
     ``joint_dof_adr`` (joint order), ``servo``. Measurements carry ground truth and, in
-    ``extra["joint_torque"]``, the actuator torques (N*m) at the end of the step.
+    ``extra["joint_torque"]``, the servos' drive torques (N*m) at the end of the step.
     """
 
     name = "mujoco"
@@ -92,7 +92,10 @@ class MujocoBackend(Backend):
         self._root_qpos = None if hold_torso else m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "root")]
         self._root_dof = None if hold_torso else m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "root")]
         self._target = np.zeros(robot.NUM_JOINTS)
-        self._vel6 = np.zeros(6)
+        self._mat9 = np.zeros(9)
+        mujoco.mj_kinematics(m, self.data)
+        self._hold_R = self.data.xmat[self._torso].reshape(3, 3).copy()
+        self._hold_position = self.data.site_xpos[self._site].copy()
         self._t0 = 0.0
         self.reset("lying", np.zeros(robot.NUM_JOINTS), np.random.default_rng(0))
 
@@ -129,6 +132,7 @@ class MujocoBackend(Backend):
         m, d, mj = self.model, self.data, self._mj
         a = self._root_qpos
         quat = d.qpos[a + 3:a + 7].copy()
+        mj.mj_kinematics(m, d)  # after mj_step, xmat lags qpos by one substep
         R = d.xmat[self._torso].reshape(3, 3)
         yaw = math.atan2(R[1, 0], R[0, 0])
         unyaw = np.array([math.cos(-yaw / 2), 0.0, 0.0, math.sin(-yaw / 2)])
@@ -151,32 +155,49 @@ class MujocoBackend(Backend):
         return self.measure()
 
     def measure(self) -> Measurement:
-        """The current state as a Measurement (fresh arrays), without stepping."""
-        m, d = self.model, self.data
-        R = d.xmat[self._torso].reshape(3, 3).copy()
-        self._mj.mj_objectVelocity(m, d, self._mj.mjtObj.mjOBJ_SITE, self._site, self._vel6, 0)
+        """The current state as a Measurement (fresh arrays), without stepping.
+
+        Read from qpos/qvel: after ``mj_step`` MuJoCo's derived quantities (xpos, xmat,
+        cvel) still describe the state before the last substep's integration.
+        """
+        d = self.data
         if self.hold_torso:
-            rpy_rate = np.zeros(3)
+            R = self._hold_R.copy()
+            position = self._hold_position.copy()
+            velocity, rpy_rate = np.zeros(3), np.zeros(3)
         else:
-            rpy_rate = rpy_rate_from_body_omega(R, d.qvel[self._root_dof + 3:self._root_dof + 6])
+            a, v = self._root_qpos, self._root_dof
+            self._mj.mju_quat2Mat(self._mat9, d.qpos[a + 3:a + 7])
+            R = self._mat9.reshape(3, 3).copy()
+            arm = R[:, 2] * robot.TRACKED_POINT_HEIGHT
+            omega_body = d.qvel[v + 3:v + 6]
+            position = d.qpos[a:a + 3] + arm
+            velocity = d.qvel[v:v + 3] + np.cross(R @ omega_body, arm)
+            rpy_rate = rpy_rate_from_body_omega(R, omega_body)
         return Measurement(
             time=d.time - self._t0,
             joint_pos=d.qpos[self.joint_qpos_adr],
             joint_vel=d.qvel[self.joint_dof_adr],
-            position=d.site_xpos[self._site].copy(),
+            position=position,
             rotation=R,
-            true_velocity=self._vel6[3:].copy(),
+            true_velocity=velocity,
             true_rpy_rate=rpy_rate,
             extra={"joint_torque": self.joint_torque()},
         )
 
     def joint_torque(self) -> np.ndarray:
-        """Torque each servo applies to its joint now (N*m, joint order): drive minus back-EMF."""
-        d = self.data
-        return d.actuator_force + d.qfrc_damper[self.joint_dof_adr]
+        """Drive torque of each servo now (N*m, joint order), clamped at the torque limit.
+
+        This is what the AX-12A's present-load register reports (its PWM drive). The motor's
+        back-EMF braking, ``-servo.back_emf_damping * joint_vel``, acts on top of it (see
+        :mod:`realant_edu.sim.servo`): it uses up the drive at the speed cap, and it brakes a
+        joint that a load drives backwards.
+        """
+        return self.data.actuator_force.copy()
 
     def foot_positions(self) -> np.ndarray:
         """Foot tips in the world frame, (4, 3) m, leg order."""
+        self._mj.mj_kinematics(self.model, self.data)
         return self.data.site_xpos[self._feet].copy()
 
     def set_torso_pose(self, position: np.ndarray, rotation_wxyz: np.ndarray) -> None:

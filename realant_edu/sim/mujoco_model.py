@@ -182,7 +182,12 @@ def build_mjcf(friction: float = DEFAULT_FLOOR_FRICTION, servo: ServoModel = Ser
             "        </body>",
             "      </body>",
         ]
-    lines += ["    </body>", "  </worldbody>", "  <actuator>"]
+    lines += ["    </body>", "  </worldbody>", "  <contact>"]
+    # A hip link never touches the torso it is mounted in (its axis is on the torso's edge).
+    # MuJoCo's parent filter already drops the pair for a free torso, but not for a torso
+    # welded to the world (hold_torso), so the exclusion is explicit.
+    lines += [f'    <exclude body1="torso" body2="{leg}_hip"/>' for leg in robot.LEG_NAMES]
+    lines += ["  </contact>", "  <actuator>"]
     for j, name in enumerate(robot.JOINT_NAMES):
         lines.append(
             f'    <position name="{name}" joint="{name}" kp="{servo.stiffness:.9g}" '

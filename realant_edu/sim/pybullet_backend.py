@@ -1,0 +1,199 @@
+"""RealAnt in PyBullet behind the :class:`~realant_edu.sim.base.Backend` interface.
+
+Headless (``p.DIRECT``), one physics client per backend. Each 20 Hz control step runs 10
+substeps of 5 ms; at every substep each joint's velocity motor gets the capped speed
+command of :meth:`ServoModel.velocity_command`, with the torque limit as its maximum force
+(PyBullet's default position motors are switched off). Quaternions in PyBullet are (x, y, z, w).
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from realant_edu import robot
+from realant_edu.sim.base import DEFAULT_FLOOR_FRICTION, PHYSICS_TIMESTEP, Backend, Measurement, StartPose
+from realant_edu.sim.mujoco_backend import (
+    SETTLE_SECONDS,
+    SUBSTEPS,
+    check_joint_vector,
+    rpy_rate_from_body_omega,
+    start_height,
+)
+from realant_edu.sim.mujoco_model import torso_hold_position
+from realant_edu.sim.pybullet_model import build_urdf
+from realant_edu.sim.servo import ServoModel
+
+GRAVITY = 9.81  # m/s^2 (MuJoCo's default too)
+ROBOT_FRICTION = 1.0  # PyBullet multiplies the two frictions: robot 1.0 x floor f = f
+
+
+class PybulletBackend(Backend):
+    """RealAnt simulated in PyBullet (URDF from :func:`~realant_edu.sim.pybullet_model.build_urdf`).
+
+    Public: ``client`` (the physics client id), ``robot_id``, ``floor_id``, ``joint_ids``
+    (PyBullet joint indices in joint order), ``servo``. ``close()`` disconnects.
+    """
+
+    name = "pybullet"
+    simulated = True
+
+    def __init__(self, friction: float = DEFAULT_FLOOR_FRICTION, servo: ServoModel = ServoModel(),
+                 hold_torso: bool = False) -> None:
+        if not (np.isfinite(friction) and friction > 0):
+            raise ValueError(f"floor friction must be a positive number, got {friction!r}")
+        import pybullet
+
+        self._p = pybullet
+        self.servo = servo
+        self.friction = float(friction)
+        self.hold_torso = hold_torso
+        self._dir = tempfile.TemporaryDirectory(prefix="realant-urdf-")
+        self._urdf = Path(self._dir.name) / "realant.urdf"
+        self._urdf.write_text(build_urdf(servo))
+        self.client = pybullet.connect(pybullet.DIRECT)
+        self._target = np.zeros(robot.NUM_JOINTS)
+        self._forces = [servo.torque_limit] * robot.NUM_JOINTS
+        self._t = 0.0
+        self._build()
+        self.reset("lying", np.zeros(robot.NUM_JOINTS), np.random.default_rng(0))
+
+    def _build(self) -> None:
+        """(Re)create the world: a fresh simulation, so that resets are exactly repeatable."""
+        p, c = self._p, self.client
+        p.resetSimulation(physicsClientId=c)
+        p.setTimeStep(PHYSICS_TIMESTEP, physicsClientId=c)
+        p.setGravity(0, 0, -GRAVITY, physicsClientId=c)
+        plane = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=c)
+        self.floor_id = p.createMultiBody(0, plane, physicsClientId=c)
+        p.changeDynamics(self.floor_id, -1, lateralFriction=self.friction, restitution=0.0, physicsClientId=c)
+        start = torso_hold_position() if self.hold_torso else (0.0, 0.0, robot.JOINT_AXIS_HEIGHT)
+        self.robot_id = p.loadURDF(
+            str(self._urdf), start, (0, 0, 0, 1), useFixedBase=self.hold_torso,
+            flags=p.URDF_USE_SELF_COLLISION | p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=c,
+        )
+        by_name = {}
+        for j in range(p.getNumJoints(self.robot_id, physicsClientId=c)):
+            info = p.getJointInfo(self.robot_id, j, physicsClientId=c)
+            by_name[info[1].decode()] = j
+        self.joint_ids = [by_name[n] for n in robot.JOINT_NAMES]
+        self._leg_links = [by_name[f"{leg}_ankle"] for leg in robot.LEG_NAMES]  # a joint's child link has its index
+        for link in range(-1, len(by_name)):
+            p.changeDynamics(self.robot_id, link, lateralFriction=ROBOT_FRICTION, restitution=0.0,
+                             linearDamping=0.0, angularDamping=0.0, jointDamping=0.0, physicsClientId=c)
+        # Switch off the default position motors (they would hold every joint with a large force).
+        p.setJointMotorControlArray(self.robot_id, self.joint_ids, p.VELOCITY_CONTROL,
+                                    targetVelocities=[0.0] * robot.NUM_JOINTS, forces=[0.0] * robot.NUM_JOINTS,
+                                    physicsClientId=c)
+
+    # -- the servo model: substeps -----------------------------------------------------------
+    def _substeps(self, n: int) -> None:
+        p, c, rid, ids = self._p, self.client, self.robot_id, self.joint_ids
+        for _ in range(n):
+            q = np.fromiter((s[0] for s in p.getJointStates(rid, ids, physicsClientId=c)), float, robot.NUM_JOINTS)
+            v = self.servo.velocity_command(self._target, q)
+            p.setJointMotorControlArray(rid, ids, p.VELOCITY_CONTROL, targetVelocities=v.tolist(),
+                                        forces=self._forces, physicsClientId=c)
+            p.stepSimulation(physicsClientId=c)
+            self._t += PHYSICS_TIMESTEP
+
+    # -- Backend -------------------------------------------------------------------------------
+    def reset(self, start: StartPose, joint_angles: np.ndarray, rng: np.random.Generator) -> Measurement:
+        """Place the robot at the origin facing +x in a start pose, let it settle, reset time to 0.
+
+        Deterministic: the world is rebuilt, so the result depends only on ``start`` and
+        ``joint_angles`` (``rng`` is unused).
+        """
+        if start not in SETTLE_SECONDS:
+            raise ValueError(f"unknown start pose {start!r}; use 'lying' or 'standing'")
+        q = np.clip(check_joint_vector(joint_angles, "start joint angles"), robot.JOINT_LOWER, robot.JOINT_UPPER)
+        p, c = self._p, self.client
+        self._build()
+        for j, angle in zip(self.joint_ids, q):
+            p.resetJointState(self.robot_id, j, float(angle), 0.0, physicsClientId=c)
+        self._target[:] = q
+        if not self.hold_torso:
+            p.resetBasePositionAndOrientation(self.robot_id, (0.0, 0.0, start_height(start, q)), (0, 0, 0, 1),
+                                              physicsClientId=c)
+            self._substeps(round(SETTLE_SECONDS[start] / PHYSICS_TIMESTEP))
+            self._recentre()
+        self._t = 0.0
+        return self.measure()
+
+    def _recentre(self) -> None:
+        """Move the settled robot so its tracked point is above the origin and it faces +x."""
+        p, c, rid = self._p, self.client, self.robot_id
+        pos, quat = p.getBasePositionAndOrientation(rid, physicsClientId=c)
+        yaw = p.getEulerFromQuaternion(quat)[2]
+        unyaw = (0.0, 0.0, math.sin(-yaw / 2), math.cos(-yaw / 2))
+        _, new_quat = p.multiplyTransforms((0, 0, 0), unyaw, (0, 0, 0), quat)
+        R = np.array(p.getMatrixFromQuaternion(new_quat)).reshape(3, 3)
+        offset = R @ np.array([0.0, 0.0, robot.TRACKED_POINT_HEIGHT])
+        p.resetBasePositionAndOrientation(rid, (-offset[0], -offset[1], pos[2]), new_quat, physicsClientId=c)
+        p.resetBaseVelocity(rid, (0, 0, 0), (0, 0, 0), physicsClientId=c)
+
+    def step(self, joint_targets: np.ndarray) -> Measurement:
+        """Hold the set-points (8,) rad (clipped to the joint ranges) for one control period."""
+        q = check_joint_vector(joint_targets, "joint targets")
+        np.clip(q, robot.JOINT_LOWER, robot.JOINT_UPPER, out=self._target)
+        self._substeps(SUBSTEPS)
+        return self.measure()
+
+    def measure(self) -> Measurement:
+        """The current state as a Measurement (fresh arrays), without stepping."""
+        p, c, rid = self._p, self.client, self.robot_id
+        states = p.getJointStates(rid, self.joint_ids, physicsClientId=c)
+        pos, quat = p.getBasePositionAndOrientation(rid, physicsClientId=c)
+        R = np.array(p.getMatrixFromQuaternion(quat)).reshape(3, 3)
+        lin, ang = p.getBaseVelocity(rid, physicsClientId=c)
+        omega = np.array(ang)
+        arm = R[:, 2] * robot.TRACKED_POINT_HEIGHT  # base frame origin = torso centre (com at the origin)
+        return Measurement(
+            time=self._t,
+            joint_pos=np.array([s[0] for s in states]),
+            joint_vel=np.array([s[1] for s in states]),
+            position=np.array(pos) + arm,
+            rotation=R,
+            true_velocity=np.array(lin) + np.cross(omega, arm),
+            true_rpy_rate=rpy_rate_from_body_omega(R, R.T @ omega),
+            extra={"joint_torque": np.array([s[3] for s in states])},
+        )
+
+    def joint_torque(self) -> np.ndarray:
+        """Torque each servo's motor applied in the last substep (N*m, joint order)."""
+        states = self._p.getJointStates(self.robot_id, self.joint_ids, physicsClientId=self.client)
+        return np.array([s[3] for s in states])
+
+    def foot_positions(self) -> np.ndarray:
+        """Foot tips in the world frame, (4, 3) m, leg order."""
+        p, c = self._p, self.client
+        out = np.zeros((4, 3))
+        for k, link in enumerate(self._leg_links):
+            state = p.getLinkState(self.robot_id, link, computeForwardKinematics=True, physicsClientId=c)
+            R = np.array(p.getMatrixFromQuaternion(state[5])).reshape(3, 3)
+            out[k] = np.array(state[4]) + R[:, 0] * robot.LEG_LENGTH
+        return out
+
+    def set_torso_pose(self, position: np.ndarray, rotation_wxyz: np.ndarray) -> None:
+        """Teleport the torso origin (m) and orientation (quaternion given as w, x, y, z), at rest."""
+        if self.hold_torso:
+            raise RuntimeError("set_torso_pose needs a free torso (hold_torso=False)")
+        w, x, y, z = np.asarray(rotation_wxyz, dtype=np.float64) / np.linalg.norm(rotation_wxyz)
+        self._p.resetBasePositionAndOrientation(self.robot_id, tuple(map(float, position)), (x, y, z, w),
+                                                physicsClientId=self.client)
+        self._p.resetBaseVelocity(self.robot_id, (0, 0, 0), (0, 0, 0), physicsClientId=self.client)
+
+    def close(self) -> None:
+        """Disconnect the physics client and remove the generated URDF."""
+        if getattr(self, "client", None) is not None:
+            try:
+                self._p.disconnect(physicsClientId=self.client)
+            except Exception:  # already disconnected
+                pass
+            self.client = None
+        if getattr(self, "_dir", None) is not None:
+            self._dir.cleanup()
+            self._dir = None
