@@ -9,12 +9,19 @@ from pathlib import Path
 import pytest
 
 from realant_edu import robot
-from realant_edu.cli import COMMANDS
-from realant_edu.parts import bom, cli as parts_cli, wiring
+from realant_edu.cli import COMMANDS, _load
+from realant_edu.parts import wiring
 from realant_edu.parts.paths import HARDWARE_DIR
 
 GUIDES = sorted(HARDWARE_DIR.glob("*.md"))
 LINK = re.compile(r"!?\[[^\]]*\]\(([^)\s]+)\)")
+
+
+class _Strict(argparse.ArgumentParser):
+    """An argument parser that raises instead of printing usage and exiting."""
+
+    def error(self, message):
+        raise ValueError(message)
 
 
 def _text(name: str) -> str:
@@ -45,11 +52,21 @@ def test_every_realant_command_exists(guide):
         if words[0].startswith("-"):  # `realant --help`, `realant --version`
             continue
         assert words[0] in COMMANDS, f"{guide.name}: `{snippet}` names no realant command"
-        local = {"bom": bom.configure, "parts": parts_cli.configure}
-        if words[0] in local:  # our own commands: the whole command line must parse
-            parser = argparse.ArgumentParser(prog=f"realant {words[0]}", exit_on_error=False)
-            local[words[0]](parser)
+        if "--help" in words:
+            continue
+        try:  # the whole command line must parse (skipped while a command's module is not written yet)
+            configure = _load(COMMANDS[words[0]][0])
+        except (ImportError, AttributeError):
+            assert words[0] not in ("bom", "parts"), f"our own command {words[0]} does not load"
+            continue
+        parser = _Strict(prog=f"realant {words[0]}")
+        configure(parser)
+        try:
             parser.parse_args(words[1:])
+        except ValueError as e:
+            mention = not any(w.startswith("-") for w in words)  # `realant board set-id`: names the command
+            if not (mention and "required" in str(e)):
+                pytest.fail(f"{guide.name}: `{snippet}` does not parse: {e}")
 
 
 def test_safety_numbers_are_the_code_s():
