@@ -1,0 +1,119 @@
+"""Calibration walk-through, the raw servo bus (dynamixel-sdk, set-id), the CLI, the env backend."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from realant_edu import robot
+from realant_edu.hardware.calibrate import calibrate
+from realant_edu.hardware.driver import Board
+
+from hw_helpers import MOUNTING
+
+
+def test_calibrate_finds_ids_zeros_and_directions_of_a_robot_mounted_anyhow(vboard):
+    """A scripted 'person' holds each joint at zero, then turns it +0.4 rad (gravity off: hands hold the legs)."""
+    sim = vboard.robot.sim
+    with vboard.robot.lock:
+        sim.model.opt.gravity[:] = 0.0
+
+    def person(prompt: str) -> None:
+        name = prompt.split(":")[0]
+        k = robot.joint_index(name)
+        with vboard.robot.lock:
+            sim.data.qpos[sim.joint_qpos_adr[k]] = 0.0 if "ZERO" in prompt else 0.4
+            sim.data.qvel[:] = 0.0
+
+    with Board(vboard.port) as board:  # knows nothing of the mounting
+        cal = calibrate(board, ask=person, say=lambda s: None)
+    for name in robot.JOINT_NAMES:
+        got, true = cal.joints[name], MOUNTING.joints[name]
+        assert (got.servo_id, got.direction) == (true.servo_id, true.direction), name
+        assert got.offset == pytest.approx(true.offset, abs=1.0), name
+
+
+def test_calibrate_says_when_nothing_moved(vboard):
+    with Board(vboard.port) as board:
+        with pytest.raises(RuntimeError, match="fl_hip: no servo turned"):
+            calibrate(board, ask=lambda prompt: None, say=lambda s: None)
+
+
+@pytest.fixture
+def vbus():
+    from realant_edu.hardware.virtual_board import VirtualServoBus
+
+    bus = VirtualServoBus(mounting=MOUNTING, hold_torso=True)
+    bus.start()
+    yield bus
+    bus.stop()
+
+
+def test_dynamixel_sdk_drives_the_emulated_servos(vbus):
+    sdk = pytest.importorskip("dynamixel_sdk")
+    port = sdk.PortHandler(vbus.port)
+    assert port.openPort() and port.setBaudRate(robot.SERVO_BUS_BAUD)
+    ph = sdk.PacketHandler(1.0)
+    try:
+        sid = MOUNTING.joints["fl_ankle"].servo_id
+        model, result, _ = ph.ping(port, sid)
+        assert result == sdk.COMM_SUCCESS and model == 12
+        goal = int(MOUNTING.angles_to_units(np.full(8, 0.5))[1])
+        assert ph.write1ByteTxRx(port, sid, robot.ADDR_TORQUE_ENABLE, 1)[0] == sdk.COMM_SUCCESS
+        assert ph.write2ByteTxRx(port, sid, robot.ADDR_GOAL_POSITION, goal)[0] == sdk.COMM_SUCCESS
+        time.sleep(0.5)
+        pos, result, _ = ph.read2ByteTxRx(port, sid, robot.ADDR_PRESENT_POSITION)
+        assert result == sdk.COMM_SUCCESS and abs(pos - goal) <= 4
+        sim = vbus.robot.sim
+        assert sim.data.qpos[sim.joint_qpos_adr[1]] == pytest.approx(0.5, abs=0.03)  # the fl_ankle joint moved
+    finally:
+        port.closePort()
+
+
+def test_set_id_and_scan_over_the_direct_bus(vbus):
+    from realant_edu.hardware.servo_bus import ServoBusError, ServoBusPort
+
+    with ServoBusPort(vbus.port) as bus:
+        assert sorted(bus.scan(range(0, 10))) == list(range(1, 9))
+        with pytest.raises(ServoBusError, match="ID 2 is already taken"):
+            bus.set_id(1, 2)
+        bus.set_id(1, 20)
+        assert sorted(bus.scan(range(0, 21))) == [2, 3, 4, 5, 6, 7, 8, 20]
+        with pytest.raises(ServoBusError, match="no servo with ID 1"):
+            bus.set_id(1, 21)
+
+
+def test_cli_lists_ports_and_runs_the_virtual_board(capsys):
+    from realant_edu.cli import main
+
+    assert main(["board", "--list"]) in (0, 1)
+    out = capsys.readouterr().out
+    assert out.strip()  # a port per line, or the advice to plug in or run a virtual board
+    assert main(["board", "virtual", "--seconds", "0.3"]) == 0
+    assert "virtual RealAnt board on /dev/" in capsys.readouterr().out
+    assert main(["board", "monitor", "--port", "/dev/does-not-exist"]) == 1
+    assert "cannot open /dev/does-not-exist" in capsys.readouterr().err
+
+
+def test_virtual_backend_stands_up_through_the_driver_at_20_hz():
+    from realant_edu.hardware.virtual_backend import VirtualBackend
+
+    backend = VirtualBackend(mounting=MOUNTING)
+    try:
+        assert backend.name == "virtual"
+        m = backend.reset("lying", np.zeros(8), np.random.default_rng(0))
+        start = time.monotonic()
+        for _ in range(30):
+            m = backend.step(robot.standing_joint_angles())
+        elapsed = time.monotonic() - start
+        assert elapsed >= 30 * robot.CONTROL_DT * 0.95  # it keeps the robot's pace, never faster
+        assert m.position[2] == pytest.approx(robot.standing_height(np.radians(robot.STAND_ANKLE_DEG)), abs=0.02)
+        assert m.joint_pos == pytest.approx(m.extra["true_joint_pos"], abs=0.01)
+        assert m.joint_pos[1] == pytest.approx(np.radians(robot.STAND_ANKLE_DEG), abs=0.03)
+    finally:
+        backend.close()
+    time.sleep(0.05)
+    assert not [t for t in threading.enumerate() if t.name.startswith(("realant-board", "VirtualBoard"))]
