@@ -9,7 +9,7 @@ is the tracked point's frame (the tag plate's centre, top face) with the body's 
 | board  | dictionary  | grid  | marker | gap   | IDs   | printed size      |
 |--------|-------------|-------|--------|-------|-------|-------------------|
 | robot  | DICT_4X4_50 | 2 x 2 | 50 mm  | 10 mm | 40-43 | 110 mm on the 130 mm tag plate |
-| floor  | DICT_4X4_50 | 7 x 5 | 28 mm  | 6 mm  | 0-34  | 232 x 164 mm      |
+| floor  | DICT_4X4_50 | 6 x 4 | 34 mm  | 6 mm  | 0-23  | 234 x 154 mm      |
 
 The ChArUco calibration board (7 x 5 squares of 33 mm, 25 mm markers, DICT_5X5_100) and the
 chessboard (7 x 5 squares of 33 mm: 6 x 4 inner corners) use a different dictionary, or
@@ -19,7 +19,8 @@ US Letter (`realant tags` writes them at true scale with a ruler).
 IDs are numbered row by row from the top-left marker of the page. The 4x4 dictionary has
 big cells (the robot's markers have 8.3 mm cells) so they survive blur and distance; the
 reference code used DICT_ARUCO_ORIGINAL, a 2 x 2 board of 36 mm markers offset 2 cm from
-the plate's centre and a 7 x 5 floor board of 34 mm markers (too big for Letter).
+the plate's centre and a 7 x 5 floor board of 34 mm markers (too big for Letter); ours has
+fewer, bigger markers (5.7 mm cells) that are found faster and more precisely at 1 m.
 """
 
 from __future__ import annotations
@@ -122,7 +123,7 @@ def _dictionary(name: str):
 ROBOT_BOARD = MarkerGrid("robot", "DICT_4X4_50", columns=2, rows=2, marker_length=0.050, gap=0.010, first_id=40)
 """The tag board glued centred on the robot's tag plate, page-right = robot forward."""
 
-FLOOR_BOARD = MarkerGrid("floor", "DICT_4X4_50", columns=7, rows=5, marker_length=0.028, gap=0.006, first_id=0)
+FLOOR_BOARD = MarkerGrid("floor", "DICT_4X4_50", columns=6, rows=4, marker_length=0.034, gap=0.006, first_id=0)
 """The floor reference board: its frame is the world frame (x forward, y left, z up)."""
 
 assert ROBOT_BOARD.size[0] < TAG_PLATE_SIDE, "the robot's tag board must fit on its tag plate"

@@ -88,7 +88,8 @@ def _warp_plane(canvas: np.ndarray, tex: PlaneTexture, R: np.ndarray, t: np.ndar
     if x1 <= x0 or y1 <= y0:
         return False
     # texture pixels per image pixel, from the areas of the quad in both
-    area = 0.5 * abs(np.cross(uv[2] - uv[0], uv[3] - uv[1]))
+    d1, d2 = uv[2] - uv[0], uv[3] - uv[1]
+    area = 0.5 * abs(d1[0] * d2[1] - d1[1] * d2[0])
     tex_area = (2 * tex.half[0] * tex.px_per_m) * (2 * tex.half[1] * tex.px_per_m)
     ratio = math.sqrt(tex_area / max(area, 1.0))
     level = int(min(max(math.floor(math.log2(max(ratio, 1.0))), 0), len(tex.levels) - 1))

@@ -9,8 +9,10 @@ edge forward. The board placement adds the floor board's thickness (observation 
 the floor) and, in a virtual scene, where the board lies in the sim's world.
 
 A frame gives a pose only when the robot board shows at least ``min_robot_markers``
-markers and both boards' poses reproject within ``max_reprojection_px``; otherwise the
-sample is *missing* (position and rotation None), never a guess. A planar tag seen from above
+markers that are sharp and bright enough (``max_edge_width_px``, ``min_contrast``: a marker
+smeared by motion blur still decodes, but its corners lie) and both boards' poses
+reproject within ``max_reprojection_px``; otherwise the sample is *missing* (position and
+rotation None), never a guess. A planar tag seen from above
 has two poses that fit nearly equally well (the tilt "flip" the RealAnt paper saw); when
 IPPE's two solutions fit within ``ambiguity_ratio`` of each other, the one whose z axis is
 closer to the floor's normal wins, since the robot stands on the floor.
@@ -26,6 +28,7 @@ import numpy as np
 
 from realant_edu.vision.boards import FLOOR_BOARD, ROBOT_BOARD, MarkerGrid, get_dictionary
 from realant_edu.vision.calibration import CameraCalibration
+from realant_edu.vision.edges import refine_corners
 from realant_edu.vision.images import check_image, to_gray
 from realant_edu.vision.scene import BoardPlacement, compose, invert
 
@@ -53,14 +56,20 @@ class TrackerConfig:
     """markers of the robot's tag board (of 4) needed for a pose"""
     min_floor_markers: int = 4
     """markers of the floor board (of 35) needed to (re)locate the board"""
-    max_reprojection_px: float = 1.5
+    max_reprojection_px: float = 1.0
     """largest RMS reprojection error of a board pose that is trusted (px)"""
+    max_edge_width_px: float = 1.35
+    """markers whose edges are more blurred than this (gradient spread, px; ~0.9 when sharp,
+    1.25 with 5 px of motion blur, 1.45 with 7 px) are not used: blurred corners give wrong poses"""
+    min_contrast: float = 40.0
+    """markers with less light-dark contrast than this (grey levels) are not used"""
     ambiguity_ratio: float = 2.0
     """IPPE's second solution counts as a rival when its error is within this factor"""
     static_camera: bool = True
     """keep the last floor-board pose when the board is not seen (the camera does not move)"""
-    corner_refinement: str = "subpix"
-    """'subpix', 'contour' or 'none' (ArUco corner refinement)"""
+    corner_refinement: str = "edges"
+    """'edges' (lines fitted to the marker's sides, :mod:`edges`), or ArUco's own 'subpix',
+    'contour' or 'none'"""
 
 
 @dataclass
@@ -78,6 +87,7 @@ class TrackResult:
     reprojection_px: float | None = None  # of the robot board's pose
     processing_s: float = 0.0  # frame arrival to pose (set by the pose process)
     image: np.ndarray | None = None  # the frame itself (a reference, for drawing)
+    robot_edge_width_px: float | None = None  # sharpness of the robot's markers (see TrackerConfig)
 
 
 class PoseTracker:
@@ -98,7 +108,7 @@ class PoseTracker:
         self.config = config or TrackerConfig()
         params = cv2.aruco.DetectorParameters()
         methods = {"subpix": cv2.aruco.CORNER_REFINE_SUBPIX, "contour": cv2.aruco.CORNER_REFINE_CONTOUR,
-                   "none": cv2.aruco.CORNER_REFINE_NONE}
+                   "none": cv2.aruco.CORNER_REFINE_NONE, "edges": cv2.aruco.CORNER_REFINE_SUBPIX}
         if self.config.corner_refinement not in methods:
             raise ValueError(f"corner_refinement must be one of {list(methods)}, got {self.config.corner_refinement!r}")
         params.cornerRefinementMethod = methods[self.config.corner_refinement]
@@ -121,12 +131,23 @@ class PoseTracker:
         gray = to_gray(image)
         corners, ids, _ = self.detector.detectMarkers(gray)
         missing = PoseSample(float(t), None, None)
+        dropped, edge_width = 0, None
+        if ids is not None and self.config.corner_refinement == "edges":
+            refined, contrast, width = refine_corners(gray, np.array(corners))
+            keep = (contrast >= self.config.min_contrast) & (width <= self.config.max_edge_width_px)
+            on_robot = np.isin(ids.ravel(), self.robot_board.ids)
+            if on_robot.any():
+                edge_width = float(np.median(width[on_robot]))
+            dropped = int(np.count_nonzero(~keep))
+            corners = tuple(c.reshape(1, 4, 2) for c in refined[keep])
+            ids = ids[keep] if keep.any() else None
         if ids is None:
-            return TrackResult(missing, "no markers", corners, ids, image=image)
+            reason = f"no sharp markers ({dropped} too blurred or too dim)" if dropped else "no markers"
+            return TrackResult(missing, reason, corners, ids, image=image, robot_edge_width_px=edge_width)
         flat = ids.ravel()
         n_robot = int(sum(i in self._robot_ids for i in flat))
         n_floor = int(sum(i in self._floor_ids for i in flat))
-        result = TrackResult(missing, "", corners, ids, n_robot, n_floor, image=image)
+        result = TrackResult(missing, "", corners, ids, n_robot, n_floor, image=image, robot_edge_width_px=edge_width)
 
         if n_floor >= self.config.min_floor_markers:
             pose = self._solve(self._floor_cv, corners, ids)
@@ -142,7 +163,8 @@ class PoseTracker:
             result.reason = "floor board not seen in this frame"
             return result
         if n_robot < self.config.min_robot_markers:
-            result.reason = f"robot tag not found ({n_robot} of {len(self._robot_ids)} markers)"
+            result.reason = f"robot tag not found ({n_robot} of {len(self._robot_ids)} markers" + (
+                f"; {dropped} markers too blurred or too dim)" if dropped else ")")
             return result
         pose = self._solve(self._robot_cv, corners, ids, up_in_camera=R_cf[:, 2])
         if pose is None:
