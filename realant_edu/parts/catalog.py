@@ -98,7 +98,10 @@ def export_stl(p: Part, out_dir: str | Path, openscad: str | None = None, timeou
     result = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
     if result.returncode != 0 or not out.exists():
         raise RuntimeError(f"openscad failed on {p.scad} ({p.name}), exit {result.returncode}:\n{result.stderr[-2000:]}")
-    warnings = [line for line in result.stderr.splitlines() if "WARNING" in line or "ERROR" in line]
+    # an undefined name renders silently as nothing in OpenSCAD: treat those warnings as errors
+    # (other warnings, e.g. about fonts or locales on a bare CI machine, are harmless here)
+    fatal = ("ERROR", "unknown", "undefined", "Ignoring", "undef")
+    warnings = [line for line in result.stderr.splitlines() if any(word in line for word in fatal)]
     if warnings:
         raise RuntimeError(f"openscad warned on {p.scad} ({p.name}):\n" + "\n".join(warnings))
     return out

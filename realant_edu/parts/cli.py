@@ -93,7 +93,11 @@ def _stl(args: argparse.Namespace) -> int:
         return 2
     total = paper_set = 0.0
     for p in chosen:
-        path = export_stl(p, args.out)
+        try:
+            path = export_stl(p, args.out)
+        except (RuntimeError, OSError) as e:
+            print(f"realant parts stl: {e}", file=sys.stderr)
+            return 1
         tri = read_ascii_stl(path)
         lo, hi = bounding_box(tri)
         mass = print_mass_g(tri)
