@@ -74,3 +74,18 @@ def test_servos_fit_between_the_plates_and_each_other():
     inner_end = robot.HIP_AXIS_RADIUS * mm + mechanical.SERVO_HORN_OFFSET - robot.SERVO_SIZE[1] * mm
     assert inner_end > robot.SERVO_SIZE[2] * mm / 2  # neighbouring hip servos do not overlap
     assert mechanical.LEG_ROOT_RADIUS * 2 > mechanical.HORN_BOLT_CIRCLE + mechanical.M2_HEAD_CLEARANCE
+
+
+def test_cli_writes_and_checks_the_generated_files(tmp_path, capsys):
+    from realant_edu.cli import main
+
+    assert main(["parts", "params", "--check"]) == 0
+    assert main(["parts", "wiring", "--check"]) == 0
+    stale = tmp_path / "realant_params.scad"
+    stale.write_text("leg_length = 90;\n")
+    assert main(["parts", "params", "--check", "--out", str(stale)]) == 1
+    assert "out of date" in capsys.readouterr().err
+    assert main(["parts", "params", "--out", str(stale)]) == 0
+    assert stale.read_text() == scad_params()
+    assert main(["parts", "list"]) == 0
+    assert "leg                      4" in capsys.readouterr().out
