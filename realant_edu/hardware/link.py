@@ -86,13 +86,25 @@ EVENT_NAMES = {EVENT_BOOT: "boot", EVENT_WATCHDOG_HOLD: "watchdog hold", EVENT_W
                EVENT_OVERHEAT: "overheat cutoff", EVENT_SERVO_LOST: "servo lost", EVENT_SERVO_BACK: "servo back"}
 
 
-def crc16(data: bytes, crc: int = 0xFFFF) -> int:
-    """CRC-16/CCITT-FALSE, bit by bit (the check value of b'123456789' is 0x29B1)."""
+def _crc16_bitwise(data: bytes, crc: int = 0xFFFF) -> int:
+    """CRC-16/CCITT-FALSE, bit by bit, as the firmware computes it."""
     for byte in data:
         crc ^= byte << 8
         for _ in range(8):
             crc = ((crc << 1) ^ 0x1021) if crc & 0x8000 else crc << 1
             crc &= 0xFFFF
+    return crc
+
+
+_CRC_TABLE = tuple(_crc16_bitwise(bytes([b]), 0) for b in range(256))  # CRC of each byte from 0
+
+
+def crc16(data: bytes, crc: int = 0xFFFF) -> int:
+    """CRC-16/CCITT-FALSE (the check value of b'123456789' is 0x29B1); a byte at a time
+    through a 256-entry table, which gives the same result as the bit-by-bit loop."""
+    table = _CRC_TABLE
+    for byte in data:
+        crc = ((crc << 8) & 0xFFFF) ^ table[(crc >> 8) ^ byte]
     return crc
 
 

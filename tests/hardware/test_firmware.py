@@ -120,3 +120,20 @@ def test_vectors_cover_what_the_issue_asks():
     tel = [L.TelemetryFrame.unpack(f.payload) for f in first if f.msg_type == L.TELEMETRY]
     assert tel[1].servos[0].flags & L.SERVO_CLAMPED and tel[1].servos[0].position == 512  # 1000 asked, clamped
     assert tel[-1].rx_crc_errors + tel[-1].rx_rejected >= 2 and tel[-1].rx_lost == 2  # corrupt + truncated
+
+
+def test_core_compiles_for_the_boards_cortex_m3(tmp_path):
+    """The OpenCM9.04 is an STM32F103 (Cortex-M3): the core must build there without heap,
+    exceptions or RTTI. Needs Debian's gcc-arm-none-eabi (the board's own Arduino core and
+    Dynamixel2Arduino cannot be fetched here, so the .ino itself is built only on the host)."""
+    gxx = shutil.which("arm-none-eabi-g++")
+    if gxx is None:
+        pytest.skip("arm-none-eabi-g++ not installed (Debian: apt-get install gcc-arm-none-eabi)")
+    for name in ("link", "board_core"):
+        cmd = [gxx, "-mcpu=cortex-m3", "-mthumb", "-std=gnu++11", "-Os", "-ffreestanding", "-fno-exceptions",
+               "-fno-rtti", "-Wall", "-Wextra", "-Werror", "-c", str(CORE / f"{name}.cpp"), "-o", str(tmp_path / f"{name}.o")]
+        result = subprocess.run(cmd, capture_output=True, text=True)
+        assert result.returncode == 0, result.stderr
+        nm = subprocess.run(["arm-none-eabi-nm", "-u", str(tmp_path / f"{name}.o")], capture_output=True, text=True)
+        undefined = nm.stdout.split()
+        assert not [s for s in undefined if "malloc" in s or s.startswith("_Znw")], f"heap use in {name}: {undefined}"
