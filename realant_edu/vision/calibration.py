@@ -91,8 +91,8 @@ class CameraCalibration:
                 "the aspect ratio differs; calibrate at that resolution"
             )
         k = self.camera_matrix.copy()
-        k[0] *= sx
-        k[1] *= sy
+        k[0, 0], k[1, 1] = k[0, 0] * sx, k[1, 1] * sy
+        k[0, 2], k[1, 2] = (k[0, 2] + 0.5) * sx - 0.5, (k[1, 2] + 0.5) * sy - 0.5  # pixel centres
         return CameraCalibration((width, height), k, self.dist_coeffs.copy())
 
     def to_dict(self) -> dict:
