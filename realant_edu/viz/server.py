@@ -17,6 +17,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
 
 LOOPBACK = "127.0.0.1"
 START_TIMEOUT_S = 20.0
@@ -29,7 +30,8 @@ def start_server() -> tuple[subprocess.Popen, str, str]:
     killed when this Python process exits.
     """
     errlog = tempfile.TemporaryFile()
-    proc = subprocess.Popen([sys.executable, "-u", "-m", "realant_edu.viz.server"], stdout=subprocess.PIPE,
+    # run as a script, not "-m realant_edu.viz.server": importing the package would load gymnasium
+    proc = subprocess.Popen([sys.executable, "-u", str(Path(__file__).resolve())], stdout=subprocess.PIPE,
                             stderr=errlog, stdin=subprocess.DEVNULL, start_new_session=True)
     urls: dict[str, str] = {}
     deadline = time.monotonic() + START_TIMEOUT_S
