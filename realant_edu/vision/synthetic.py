@@ -187,6 +187,11 @@ class SyntheticCamera:
         img = self._light_and_noise(img, fx)
         return cv2.cvtColor(img, cv2.COLOR_GRAY2BGR) if self.color else img
 
+    def render_measurement(self, measurement, effects: Effects | None = None) -> np.ndarray:
+        """The frame for a backend's :class:`~realant_edu.sim.base.Measurement` (true pose and joints):
+        how the virtual robot turns MuJoCo's state into pixels for the real tracker."""
+        return self.render(measurement.position, measurement.rotation, measurement.joint_pos, effects)
+
     def _draw_robot(self, img, p, R, joint_angles, fx: Effects) -> None:
         cv2 = self._cv2
         # body origin (torso centre) sits TRACKED_POINT_HEIGHT below the tracked point
