@@ -45,6 +45,7 @@ class _Sender(threading.Thread):
         self.sent = 0  # poses sent
         self.dropped = 0  # poses replaced by a newer one before they were sent
         self.failed: str | None = None
+        self.busy_s = 0.0  # time spent sending (s), over all poses sent
 
     def submit(self, pose: RobotPose) -> None:
         with self._lock:
@@ -66,8 +67,10 @@ class _Sender(threading.Thread):
         import msgpack  # C packer: a tenth of meshcat's pure-Python one
         import zmq
 
-        sock = zmq.Context.instance().socket(zmq.REQ)
-        sock.setsockopt(zmq.RCVTIMEO, REPLY_TIMEOUT_MS)
+        # A DEALER socket talks to meshcat's REP socket with an empty delimiter frame, and can
+        # pipeline: the nine transforms of a pose go out at once, then the nine "ok"s come back
+        # (one round trip per pose instead of nine).
+        sock = zmq.Context.instance().socket(zmq.DEALER)
         sock.setsockopt(zmq.LINGER, 0)
         sock.connect(self.zmq_url)
         last = 0.0
@@ -83,12 +86,18 @@ class _Sender(threading.Thread):
                 if pose is None:
                     self._idle.set()
                     continue
-                for path, t in robot_transforms(pose, self.prefix).items():
+                t_start = time.monotonic()
+                transforms = robot_transforms(pose, self.prefix)
+                for path, t in transforms.items():
                     full = f"/meshcat/{path}"
                     msg = {"type": "set_transform", "path": full, "matrix": t.T.reshape(-1).tolist()}
-                    sock.send_multipart([b"set_transform", full.encode(), msgpack.packb(msg)])
-                    sock.recv()
+                    sock.send_multipart([b"", b"set_transform", full.encode(), msgpack.packb(msg)])
+                for _ in transforms:
+                    if not sock.poll(REPLY_TIMEOUT_MS):
+                        raise zmq.Again("no reply")
+                    sock.recv_multipart()
                 last = time.monotonic()
+                self.busy_s += last - t_start
                 self.sent += 1
                 with self._lock:
                     if self._pending is None:
@@ -155,10 +164,13 @@ class MeshcatViewer:
         return True if self._sender is None else self._sender.flush(timeout)
 
     @property
-    def stats(self) -> dict[str, int]:
-        """Poses sent and dropped (replaced by a newer one before the sender got to them)."""
+    def stats(self) -> dict[str, float]:
+        """Poses sent, dropped (replaced by a newer one before the sender got to them), and the
+        mean time one pose took to reach the server (s)."""
         s = self._sender
-        return {"sent": s.sent if s else 0, "dropped": s.dropped if s else 0}
+        if s is None:
+            return {"sent": 0, "dropped": 0, "send_s": 0.0}
+        return {"sent": s.sent, "dropped": s.dropped, "send_s": s.busy_s / max(s.sent, 1)}
 
     def show(self, height: int = 420) -> Any:
         """The live view inline in a notebook cell (needs the browser on the kernel's machine)."""
