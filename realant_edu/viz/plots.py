@@ -154,26 +154,23 @@ def velocity_estimate(log: EpisodeLog, title: str | None = None) -> Any:
     return fig
 
 
-def _rpy(rotations: np.ndarray) -> np.ndarray:
-    from realant_edu.estimation import rpy_from_matrix
-
-    return np.unwrap(np.array([rpy_from_matrix(r) for r in rotations]), axis=0)
-
-
 def tracking_quality(log: EpisodeLog, title: str | None = None) -> Any:
     """Height and attitude the estimator reported against the logged pose, and tag losses.
 
     In sim the logged pose is the truth, so the error panels show what latency and noise cost;
     on a robot it is the tracker's own pose. Grey bands mark samples where the tag was lost.
     """
+    from realant_edu.estimation import rpy_from_matrix
+
     if log.observation is None:
         raise ValueError("this episode log has no observation frames: record it with record_rollout or attach()")
     fig, axes = _figure(3, 1, figsize=(8, 7), sharex=True)
     t = log.time - log.time[0]
     obs = log.observation
     z_est = obs[:, R.OBS_Z]
-    rpy_est = np.unwrap(np.arctan2(obs[:, R.OBS_SIN_RPY], obs[:, R.OBS_COS_RPY]), axis=0)
-    rpy_true = _rpy(log.rotation)
+    rpy_est = np.arctan2(obs[:, R.OBS_SIN_RPY], obs[:, R.OBS_COS_RPY])
+    rpy_true = np.array([rpy_from_matrix(r) for r in log.rotation])
+    rpy_err = (rpy_est - rpy_true + np.pi) % (2 * np.pi) - np.pi  # wrapped: 359 deg off is 1 deg off
     ax = axes[0, 0]
     ax.plot(t, 1000 * log.position[:, 2], color="0.3", label="logged pose")
     ax.plot(t, 1000 * z_est, label="estimated (observation)")
@@ -181,7 +178,7 @@ def tracking_quality(log: EpisodeLog, title: str | None = None) -> Any:
     ax.legend(fontsize=8)
     ax = axes[1, 0]
     for k, name in enumerate(("roll", "pitch", "yaw")):
-        ax.plot(t, np.rad2deg(rpy_est[:, k] - rpy_true[:, k]), label=name)
+        ax.plot(t, np.rad2deg(rpy_err[:, k]), label=name)
     ax.set_ylabel("attitude error (deg)")
     ax.legend(fontsize=8, ncol=3)
     ax = axes[2, 0]
