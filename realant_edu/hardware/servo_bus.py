@@ -22,28 +22,31 @@ class ServoBusError(RuntimeError):
 class ServoBusPort:
     """A Protocol 1.0 master on a serial port (half duplex: one packet, then its answer)."""
 
-    def __init__(self, port: str, baud: int = robot.SERVO_BUS_BAUD, timeout: float = 0.02) -> None:
+    def __init__(self, port: str, baud: int = robot.SERVO_BUS_BAUD, timeout: float = 0.02, retries: int = 2) -> None:
         import serial
 
         try:
             self._serial = serial.Serial(port, baud, timeout=timeout)
         except (serial.SerialException, OSError) as e:
             raise ServoBusError(f"cannot open {port}: {e} (see `realant board --list`)") from None
-        self.port, self.timeout = port, timeout
+        self.port, self.timeout, self.retries = port, timeout, retries
         self._reader = p.PacketReader()
 
-    def transact(self, packet: bytes, expect_reply: bool = True) -> p.Packet | None:
-        """Send one instruction packet and wait for its status packet (None if none came)."""
-        self._serial.reset_input_buffer()
-        self._serial.write(packet)
-        if not expect_reply:
-            return None
-        end = time.monotonic() + self.timeout
-        while time.monotonic() < end:
-            data = self._serial.read(max(1, self._serial.in_waiting))
-            got = self._reader.feed(data)
-            if got:
-                return got[0]
+    def transact(self, packet: bytes, expect_reply: bool = True, retries: int | None = None) -> p.Packet | None:
+        """Send one instruction packet and wait for its status packet (None if none came after
+        ``retries`` tries: a lost packet on a half-duplex bus is common enough to try again)."""
+        tries = 1 + ((self.retries if retries is None else retries) if expect_reply else 0)
+        for _ in range(tries):
+            self._serial.reset_input_buffer()
+            self._reader = p.PacketReader()
+            self._serial.write(packet)
+            if not expect_reply:
+                return None
+            end = time.monotonic() + self.timeout
+            while time.monotonic() < end:
+                got = self._reader.feed(self._serial.read(max(1, self._serial.in_waiting)))
+                if got:
+                    return got[0]
         return None
 
     def ping(self, servo_id: int) -> bool:
@@ -70,7 +73,7 @@ class ServoBusPort:
         """IDs that answer a PING, with their model number (12 for an AX-12A)."""
         found = {}
         for i in ids:
-            if self.ping(i):
+            if self.transact(p.ping(i), retries=0) is not None:
                 found[i] = self.read(i, "model_number")
         return found
 

@@ -169,8 +169,12 @@ class _PtyRunner:
                 if t - self.robot.time > MAX_CATCH_UP:  # keep the board clock and the sim together
                     self._t0 += t - self.robot.time - MAX_CATCH_UP
                     t = self.now()
+                out = self._serve(data, t) if data else b""  # answer first: what came in acts now
+            if out:
+                self._write(out)
+            with self.robot.lock:
                 self.robot.advance_to(t)
-                out = self._serve(data, t)
+                out = self._serve(b"", t)
             if out:
                 self._write(out)
 
@@ -251,4 +255,4 @@ class VirtualServoBus(_PtyRunner):
         super().__init__(robot, robot_kwargs)
 
     def _serve(self, data: bytes, t: float) -> bytes:
-        return self.robot.bus.transact(data) if data else b""
+        return self.robot.bus.transact(data) if data else b""  # a servo answers at once

@@ -62,3 +62,13 @@ class FakeDevice:
         self.thread.join(1)
         os.close(self.master)
         os.close(self.slave)
+
+
+def until(driver, predicate, timeout=3.0):
+    """The first telemetry for which ``predicate(t)`` holds (a busy machine may be slow), or fail."""
+    end = time.monotonic() + timeout
+    t = driver.wait_telemetry(1.0)
+    while not predicate(t):
+        assert time.monotonic() < end, f"telemetry never met the condition within {timeout} s; last: {t}"
+        t = driver.wait_telemetry(1.0)
+    return t

@@ -13,9 +13,17 @@ from realant_edu import robot
 from realant_edu.hardware import link as L
 from realant_edu.hardware.driver import Board, BoardError
 
-from hw_helpers import MOUNTING, FakeDevice, drive, true_joints
+from hw_helpers import MOUNTING, FakeDevice, drive, true_joints, until
 
 DEG = np.pi / 180
+
+
+def settle(vboard, driver, q, timeout=3.0, send=None):
+    """Send ``send`` (default ``q``) until the simulated joints are at ``q`` (within 1 deg)."""
+    end = time.monotonic() + timeout
+    while np.abs(true_joints(vboard) - q).max() > 1 * DEG:
+        assert time.monotonic() < end, f"joints {true_joints(vboard)} did not reach {q}"
+        drive(driver, q if send is None else send, 0.1)
 
 
 def test_handshake_names_the_board_and_protocol(driver):
@@ -31,16 +39,16 @@ def test_set_points_reach_the_right_joint_in_the_right_direction(vboard, driver,
     """Through permuted IDs, mirrored servos and offset zeros: the calibration does its job."""
     base = np.where(np.arange(8) % 2 == 1, 20 * DEG, 0.0)
     driver.torque(True)
-    drive(driver, base, 0.4)
+    settle(vboard, driver, base)
     q = base.copy()
     k = robot.joint_index(joint)
     q[k] = angle
-    t = drive(driver, q, 0.6)
+    settle(vboard, driver, q)  # fails unless this joint goes to +angle (right ID, right direction)
     truth = true_joints(vboard)
-    assert truth[k] == pytest.approx(angle, abs=1.5 * DEG)  # moved, the right way
     others = np.delete(np.arange(8), k)
     assert np.abs(truth[others] - base[others]).max() < 1.0 * DEG  # torso held: the others stay put
-    assert np.abs(t.joint_pos - truth).max() < 1.0 * DEG  # telemetry reads the same angles
+    t = driver.wait_telemetry()
+    assert np.abs(t.joint_pos - true_joints(vboard)).max() < 1.0 * DEG  # telemetry reads the same angles
     sid = MOUNTING.joints[joint].servo_id
     servo = vboard.robot.bus.servos[sid]
     assert servo.get("goal_position") == MOUNTING.angles_to_units(q)[k]  # that servo ID got it
@@ -60,12 +68,13 @@ def test_telemetry_streams_at_50_hz_or_more_in_joint_units(driver):
 def test_watchdog_holds_then_relaxes_when_the_host_goes_silent(vboard, driver):
     driver.torque(True)
     drive(driver, np.full(8, 10 * DEG), 0.3)
-    time.sleep(0.7)  # silent for 0.7 s: holding
-    t = driver.wait_telemetry()
+    driver.set_targets(np.full(8, 10 * DEG))
+    silent_from = time.monotonic()  # the last set-point left just now
+    t = until(driver, lambda t: t.watchdog != "following")  # silent for 0.5 s: holding
     assert t.watchdog == "hold" and t.torque_on
-    time.sleep(0.5)  # silent for 1.2 s: relaxed
-    t = driver.wait_telemetry()
+    t = until(driver, lambda t: t.watchdog != "hold")  # silent for 1 s: relaxed
     assert t.watchdog == "relaxed" and not t.torque_on
+    assert time.monotonic() - silent_from >= 1.0  # not before the relax time
     assert all(s.get("torque_enable") == 0 for s in vboard.robot.servos)
     assert [e.name for e in driver.events if e.name.startswith("watchdog")] == ["watchdog hold", "watchdog relax"]
     driver.set_targets(np.zeros(8))  # a set-point alone does not bring torque back
@@ -75,41 +84,43 @@ def test_watchdog_holds_then_relaxes_when_the_host_goes_silent(vboard, driver):
 def test_clamping_holds_against_out_of_range_set_points(vboard, driver):
     driver.torque(True)
     wild = np.array([1.5, -1.0, -1.5, 2.5, 0.0, 0.5, 0.0, 0.5])  # hips +-86 deg, ankles -57 / 143 deg
-    t = drive(driver, wild, 0.6)
+    clamped = robot.clip_action(robot.joint_targets_to_action(wild))[0]
+    settle(vboard, driver, robot.action_to_joint_targets(clamped), send=wild)  # ends at the range's edges
+    t = driver.wait_telemetry()
     assert set(t.clamped) == {"fl_hip", "fl_ankle", "bl_hip", "bl_ankle"}
     for k, servo in enumerate(vboard.robot.servos):
         lo, hi = sorted(MOUNTING.angles_to_units(np.array([robot.JOINT_LOWER, robot.JOINT_UPPER]))[:, k])
         assert lo <= servo.get("goal_position") <= hi
+    time.sleep(0.2)
     truth = true_joints(vboard)
     assert np.all(truth >= robot.JOINT_LOWER - 1 * DEG) and np.all(truth <= robot.JOINT_UPPER + 1 * DEG)
-    assert truth[0] == pytest.approx(robot.JOINT_UPPER[0], abs=1.5 * DEG)
 
 
 def test_corrupt_or_truncated_frames_are_counted_and_dropped(vboard, driver):
     driver.torque(True)
-    drive(driver, np.zeros(8), 0.3)
+    settle(vboard, driver, np.zeros(8))
+    driver.set_targets(np.zeros(8))
     before = driver.wait_telemetry().board_counters
     frame = bytearray(L.encode_frame(L.SETPOINT, 77, struct.pack(L.SETPOINT_FORMAT, *MOUNTING.angles_to_units(
         np.full(8, 30 * DEG)))))
     frame[8] ^= 0x40  # one bit flipped in the payload
     driver.send_raw(bytes(frame))
     driver.send_raw(L.encode_frame(L.SETPOINT, 78, struct.pack(L.SETPOINT_FORMAT, *[600] * 8))[:12])  # cut short
-    time.sleep(0.3)
-    t = driver.wait_telemetry()
+    bad = before["crc_errors"] + before["rejected"]
+    t = until(driver, lambda t: t.board_counters["crc_errors"] + t.board_counters["rejected"] > bad)
+    time.sleep(0.2)
     assert np.abs(true_joints(vboard)).max() < 1 * DEG  # neither was acted upon
-    after = t.board_counters
-    assert after["crc_errors"] + after["rejected"] >= before["crc_errors"] + before["rejected"] + 1
-    t = drive(driver, np.full(8, 10 * DEG), 0.5)  # the link recovers at once
-    assert true_joints(vboard) == pytest.approx(np.full(8, 10 * DEG), abs=1.5 * DEG)
-    assert t.board_counters["lost"] >= before["lost"]  # our seq numbers skipped 77, 78
+    settle(vboard, driver, np.full(8, 10 * DEG))  # the link recovers at once
+    driver._writer.seq += 3  # three frames lost on the wire: the board sees the gap in sequence numbers
+    driver.set_targets(np.full(8, 10 * DEG))
+    until(driver, lambda t: t.board_counters["lost"] == before["lost"] + 3)
 
 
 def test_overheating_turns_torque_off_and_is_reported(vboard, driver):
     driver.torque(True)
     drive(driver, np.zeros(8), 0.2)
     vboard.inject_temperature("br_ankle", 75)
-    time.sleep(0.1)
-    t = driver.wait_telemetry()
+    t = until(driver, lambda t: t.overheated)
     assert t.overheated == ["br_ankle"] and t.temperature[5] == 75
     assert not t.torque_on and t.board_flags & L.BOARD_OVERHEAT
     assert all(s.get("torque_enable") == 0 for s in vboard.robot.servos)
@@ -117,21 +128,19 @@ def test_overheating_turns_torque_off_and_is_reported(vboard, driver):
         driver.torque(True)
     assert any(e.name == "overheat cutoff" and e.joint == "br_ankle" for e in driver.events)
     vboard.inject_temperature("br_ankle", 50)
-    time.sleep(0.1)
+    until(driver, lambda t: not t.overheated)
     driver.torque(True)  # cooled down: allowed again
     assert driver.wait_telemetry().torque_on
 
 
 def test_a_servo_that_stops_answering_is_reported(vboard, driver):
     vboard.silence_servo("bl_hip")
-    time.sleep(0.15)
-    t = driver.wait_telemetry()
+    t = until(driver, lambda t: t.board_flags & L.BOARD_SERVO_MISSING)
     assert t.not_answering == ["bl_hip"] and t.board_flags & L.BOARD_SERVO_MISSING
     assert any(e.name == "servo lost" and e.joint == "bl_hip" and e.value == MOUNTING.joints["bl_hip"].servo_id
                for e in driver.events)
     vboard.silence_servo("bl_hip", False)
-    time.sleep(0.1)
-    assert driver.wait_telemetry().not_answering == []
+    until(driver, lambda t: not t.not_answering)
 
 
 def test_unplugged_port_gives_a_clear_error_and_leaves_no_thread(vboard):

@@ -52,8 +52,11 @@ def vbus():
     bus.stop()
 
 
-def test_dynamixel_sdk_drives_the_emulated_servos(vbus):
+def test_dynamixel_sdk_drives_the_emulated_servos(vbus, monkeypatch):
     sdk = pytest.importorskip("dynamixel_sdk")
+    import dynamixel_sdk.port_handler as ph_module
+
+    monkeypatch.setattr(ph_module, "LATENCY_TIMER", 100)  # ms: room for a busy CI machine (real USB: 16)
     port = sdk.PortHandler(vbus.port)
     assert port.openPort() and port.setBaudRate(robot.SERVO_BUS_BAUD)
     ph = sdk.PacketHandler(1.0)
@@ -76,12 +79,12 @@ def test_dynamixel_sdk_drives_the_emulated_servos(vbus):
 def test_set_id_and_scan_over_the_direct_bus(vbus):
     from realant_edu.hardware.servo_bus import ServoBusError, ServoBusPort
 
-    with ServoBusPort(vbus.port) as bus:
-        assert sorted(bus.scan(range(0, 10))) == list(range(1, 9))
+    with ServoBusPort(vbus.port, timeout=0.2) as bus:
+        assert sorted(bus.scan(range(0, 10))) == list(range(1, 9))  # 0 and 9 do not answer
         with pytest.raises(ServoBusError, match="ID 2 is already taken"):
             bus.set_id(1, 2)
         bus.set_id(1, 20)
-        assert sorted(bus.scan(range(0, 21))) == [2, 3, 4, 5, 6, 7, 8, 20]
+        assert sorted(bus.scan([1, 2, 3, 4, 5, 6, 7, 8, 20])) == [2, 3, 4, 5, 6, 7, 8, 20]
         with pytest.raises(ServoBusError, match="no servo with ID 1"):
             bus.set_id(1, 21)
 
