@@ -1,0 +1,126 @@
+"""Lesson 03 (cameras and tags): the pinhole model, rigid transforms, the robot's pose
+relative to the floor board.
+
+References: ``l03_invert`` and ``l03_relative_pose`` are the library's
+:func:`realant_edu.vision.scene.invert` / :func:`~realant_edu.vision.scene.compose` (what the
+tracker does); ``l03_project`` is the ideal pinhole model, checked against OpenCV's
+``cv2.projectPoints``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from realant_edu.course.check import Exercise, Wrong, WrongAnswer, as_array, close, register
+from realant_edu.vision.scene import compose, invert, rotation_from_rpy
+
+
+def project(points_camera, K) -> np.ndarray:
+    """Pixel coordinates (N, 2) of points (N, 3) given in the camera frame (x right, y down,
+    z forward), for an ideal pinhole camera with matrix K (no distortion)."""
+    p = np.asarray(points_camera, dtype=np.float64)
+    K = np.asarray(K, dtype=np.float64)
+    return p[:, :2] / p[:, 2:] * [K[0, 0], K[1, 1]] + [K[0, 2], K[1, 2]]
+
+
+def _random_K(rng: np.random.Generator) -> np.ndarray:
+    f = rng.uniform(600, 1100)
+    return np.array([[f * rng.uniform(0.98, 1.02), 0, rng.uniform(600, 680)], [0, f, rng.uniform(330, 390)], [0, 0, 1]])
+
+
+def _test_project(f, rng: np.random.Generator) -> None:
+    import cv2
+
+    for trial in range(3):
+        K = _random_K(rng)
+        pts = np.column_stack([rng.uniform(-0.3, 0.3, 6), rng.uniform(-0.2, 0.2, 6), rng.uniform(0.4, 1.5, 6)])
+        want, _ = cv2.projectPoints(pts, np.zeros(3), np.zeros(3), K, np.zeros(5))
+        want = want.reshape(-1, 2)
+        got = as_array(f(pts.copy(), K.copy()), (6, 2), "your pixel coordinates (one row u, v per point)")
+        close(got, want, 1e-6, "your pixels for 6 points", diagnoses=[
+            (pts[:, :2] * [K[0, 0], K[1, 1]] + [K[0, 2], K[1, 2]], "divide x and y by the depth z first"),
+            (pts[:, :2] / pts[:, 2:] * [K[0, 0], K[1, 1]], "add the principal point (cx, cy) = K[0, 2], K[1, 2]"),
+            (pts[:, 1::-1] / pts[:, 2:] * [K[1, 1], K[0, 0]] + [K[1, 2], K[0, 2]], "u goes with x and fx, v with y and fy"),
+        ])
+
+
+def _random_pose(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    R = rotation_from_rpy(*rng.uniform([-math.pi, -1.2, -math.pi], [math.pi, 1.2, math.pi]))
+    return R, rng.uniform(-1, 1, 3)
+
+
+def _pair(value, what: str) -> tuple[np.ndarray, np.ndarray]:
+    if not isinstance(value, (tuple, list)) or len(value) != 2:
+        raise Wrong(f"{what} should be a pair (R, t), got {type(value).__name__}")
+    return as_array(value[0], (3, 3), f"{what}'s R"), as_array(value[1], (3,), f"{what}'s t")
+
+
+def _test_invert(f, rng: np.random.Generator) -> None:
+    for _ in range(4):
+        R, t = _random_pose(rng)
+        want_R, want_t = invert(R, t)
+        got_R, got_t = _pair(f(R.copy(), t.copy()), "your inverse")
+        close(got_R, want_R, 1e-9, "your inverse's rotation", diagnoses=[
+            (np.linalg.inv(R).T, "the inverse of a rotation is its transpose"),
+            (R, "the inverse of a rotation is its transpose"),
+        ])
+        close(got_t, want_t, 1e-9, "your inverse's translation", diagnoses=[
+            (-t, "the translation is -R^T t, not -t: rotate it back into the child frame"),
+            (-R @ t, "rotate with R^T, not R: -R^T t"),
+        ])
+        p = rng.uniform(-1, 1, 3)
+        back = got_R @ (R @ p + t) + got_t
+        if not np.allclose(back, p, atol=1e-9):
+            raise Wrong("applying your inverse after (R, t) does not bring points back where they were")
+
+
+def relative_pose(floor_in_camera, robot_in_camera) -> tuple[np.ndarray, np.ndarray]:
+    """The robot board's pose in the floor board's frame, from both poses in the camera frame."""
+    return compose(invert(*floor_in_camera), robot_in_camera)
+
+
+def _test_relative_pose(f, rng: np.random.Generator) -> None:
+    for _ in range(4):
+        floor, robot_ = _random_pose(rng), _random_pose(rng)
+        want_R, want_t = relative_pose(floor, robot_)
+        got_R, got_t = _pair(f((floor[0].copy(), floor[1].copy()), (robot_[0].copy(), robot_[1].copy())),
+                             "your robot-in-floor pose")
+        wrong_order = compose(robot_, invert(*floor))
+        no_invert = compose(floor, robot_)
+        close(got_t, want_t, 1e-9, "your robot position in the floor frame (m)", diagnoses=[
+            (wrong_order[1], "the order matters: first the robot into the camera, then the camera into the floor "
+                             "frame: floor_from_camera @ camera_from_robot"),
+            (no_invert[1], "the floor's pose maps floor points INTO the camera: invert it first"),
+            (robot_[1] - floor[1], "subtracting positions ignores the floor board's rotation"),
+        ])
+        close(got_R, want_R, 1e-9, "your robot rotation in the floor frame")
+
+
+register(
+    Exercise(
+        id="l03_project",
+        title="the pinhole projection",
+        reference=project,
+        tests=[_test_project],
+        wrong_answers=[WrongAnswer(lambda p, K: np.asarray(p)[:, :2] / np.asarray(p)[:, 2:] * [K[0][0], K[1][1]],
+                                   "principal point")],
+    ),
+    Exercise(
+        id="l03_invert",
+        title="the inverse of a rigid transform",
+        reference=invert,
+        tests=[_test_invert],
+        wrong_answers=[WrongAnswer(lambda R, t: (R.T, -t), "-R^T t")],
+    ),
+    Exercise(
+        id="l03_relative_pose",
+        title="the robot's pose in the floor frame",
+        reference=relative_pose,
+        tests=[_test_relative_pose],
+        wrong_answers=[WrongAnswer(lambda fl, rb: compose(fl, rb), "invert it first"),
+                       WrongAnswer(lambda fl, rb: compose(rb, invert(*fl)), "the order matters")],
+        points=2,
+    ),
+)
