@@ -150,25 +150,37 @@ def train(run_dir: str, address: str, task: str = "stand", algo: str = "td3", ep
           seed: int = 0, keys: str | None = None, reset: str = "auto", resume: bool = False, threads: int = 2,
           agent_overrides: dict[str, Any] | None = None, progress: bool = True, retries: int = 20,
           retry_wait: float = 2.0):
-    """Create (or resume) a run folder and train with episodes collected by the rollout server."""
+    """Create (or resume) a run folder and train with episodes collected by the rollout server.
+
+    Besides the RL loop's files the run folder gets ``robot.json`` (task, steps per episode,
+    reset mode), so ``resume`` continues with the same episodes; the server's address and
+    keys are given anew each time (the training machine may have moved).
+    """
+    import json
     from pathlib import Path
 
     from realant_edu.rl.train import Run, TrainConfig
 
-    name = Path(run_dir).name
-    collector = RemoteCollector(address, task, run=name, steps=steps, reset=reset, keys=keys, retries=retries,
-                                retry_wait=retry_wait)
+    run_path = Path(run_dir)
+    if resume:
+        saved = run_path / "robot.json"
+        if not saved.exists():
+            raise FileNotFoundError(f"{run_path} has no robot.json: it is not a run of `realant robot train`")
+        robot_cfg = json.loads(saved.read_text())
+        task, steps, reset = robot_cfg["task"], robot_cfg["steps"], robot_cfg["reset"]
+    collector = RemoteCollector(address, task, run=run_path.name, steps=steps, reset=reset, keys=keys,
+                                retries=retries, retry_wait=retry_wait)
     try:
         if resume:
-            run = Run.open(run_dir, episodes=episodes, collector=collector, threads=threads)
-            collector.task = run.cfg.task
+            run = Run.open(run_path, episodes=episodes, collector=collector, threads=threads)
         else:
             cfg = TrainConfig(algo=algo, task=task, backend="real", episodes=episodes, random_episodes=random_episodes,
                               eval_every=0, seed=seed, threads=threads)
             agent_cfg = dict(agent_overrides or {})
             if updates_per_episode is not None:
                 agent_cfg["updates_per_episode"] = updates_per_episode
-            run = Run.create(run_dir, cfg, agent_cfg, collector=collector)
+            run = Run.create(run_path, cfg, agent_cfg, collector=collector)
+            (run_path / "robot.json").write_text(json.dumps({"task": task, "steps": steps, "reset": reset}, indent=1))
         collector.episode = run.episodes_done
         run.train(progress=progress)
         return run

@@ -140,6 +140,19 @@ SCENE = _register(Spec("scene", "virtual world PUB", "the simulated body's true 
     _joints("joint_pos", "joint angles", "rad"),
 )))
 
+REPOSITION = _register(Spec("reposition", "virtual world REP", "put the virtual body in a start pose (the person's job on a real robot)", (
+    Field("request_id", "str", "echoed in the reply"),
+    Field("start", "str", "lying | standing"),
+    _joints("joint_pos", "start joint angles", "rad"),
+    Field("seed", "int", "seed of anything random in the reset"),
+)))
+
+REPOSITIONED = _register(Spec("repositioned", "virtual world REP", "the reply to a reposition", (
+    Field("request_id", "str", "the request answered"),
+    Field("ok", "bool", "the body was put in the start pose"),
+    Field("detail", "str", "what went wrong, if anything"),
+)))
+
 # -- status of every process ------------------------------------------------------------
 STATUS = _register(Spec("status", "any PUB", "a process's heartbeat with its counters, about 2 Hz", (
     Field("process", "str", "control | pose | rollout | virtual"),

@@ -20,11 +20,12 @@ import numpy as np
 import zmq
 
 from realant_edu.runtime import messages
-from realant_edu.runtime.service import Heartbeat, setup_logging, stop_on_signals
+from realant_edu.runtime.service import Heartbeat, raise_priority, setup_logging, stop_on_signals
 from realant_edu.runtime.transport import Addresses, Receiver, add_address_arguments, addresses_from_args, \
     open_socket, send
 
 VIRTUAL_FPS = 30.0  # a webcam's rate; rendering and tracking a 1280x720 frame take ~13 ms here
+VIRTUAL_BOARD_XY = (0.2, 0.33)  # m: the floor board beside the virtual robot's start, as `realant track --synthetic`
 
 
 class SceneFrames:
@@ -69,12 +70,14 @@ def pose_fields(seq: int, result, published: float) -> dict:
 
 
 def run(addresses: Addresses, virtual: bool, camera_index: int = 0, calibration: str | None = None,
-        fps: float = VIRTUAL_FPS, keys: str | None = None, stop=None) -> int:
+        fps: float = VIRTUAL_FPS, keys: str | None = None, board_thickness: float = 0.0, stop=None) -> int:
     log = setup_logging("pose")
     stop = stop or stop_on_signals()
+    raise_priority(-5)  # the camera must keep its rate; its frames are the heaviest work here
     from realant_edu.runtime.transport import Security
     from realant_edu.vision.calibration import CameraCalibration
-    from realant_edu.vision.tracker import PoseTracker
+    from realant_edu.vision.scene import BoardPlacement
+    from realant_edu.vision.tracker import PoseTracker, TrackerConfig
 
     ctx = zmq.Context()
     security = Security(keys, ctx) if keys else None
@@ -82,13 +85,14 @@ def run(addresses: Addresses, virtual: bool, camera_index: int = 0, calibration:
     beat = Heartbeat(pub, "pose")
     counters = {"frames": 0, "found": 0, "fps": 0.0, "last_reason": ""}
     cal = CameraCalibration.load(calibration) if calibration else CameraCalibration.ideal()
-    tracker = PoseTracker(cal)
+    board = BoardPlacement(*VIRTUAL_BOARD_XY) if virtual else BoardPlacement(thickness=board_thickness)
+    tracker = PoseTracker(cal, TrackerConfig(board=board))
     cap = scene = None
     try:
         if virtual:
             from realant_edu.vision.synthetic import SyntheticCamera
 
-            scene = SceneFrames(ctx, addresses.scene_pub, SyntheticCamera(cal, rng=np.random.default_rng(0)), fps, stop)
+            scene = SceneFrames(ctx, addresses.scene_pub, SyntheticCamera(cal, board=board, rng=np.random.default_rng(0)), fps, stop)
             frames: Iterator = iter(scene)
             log.info("synthetic camera on the scene at %s, %.0f fps; poses on %s", addresses.scene_pub, fps,
                      addresses.pose_pub)
@@ -133,9 +137,11 @@ def main(argv: list[str] | None = None) -> int:
     src.add_argument("--virtual", action="store_true", help="film the virtual robot's scene with the synthetic camera")
     p.add_argument("--calibration", help="camera calibration file (realant camera calibrate); default: ideal 1280x720")
     p.add_argument("--fps", type=float, default=VIRTUAL_FPS, help="virtual camera frame rate")
+    p.add_argument("--board-thickness", type=float, default=0.0, help="m, floor board surface above the floor")
     add_address_arguments(p)
     args = p.parse_args(argv)
-    return run(addresses_from_args(args), args.virtual, args.camera or 0, args.calibration, args.fps, args.keys)
+    return run(addresses_from_args(args), args.virtual, args.camera or 0, args.calibration, args.fps, args.keys,
+               args.board_thickness)
 
 
 if __name__ == "__main__":

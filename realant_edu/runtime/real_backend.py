@@ -33,7 +33,7 @@ from realant_edu.sim.base import Backend, Measurement, StartPose
 
 log = logging.getLogger("realant.runtime.backend")
 
-RESET_MODES = ("auto", "prompt", "hold", "none")
+RESET_MODES = ("auto", "prompt", "reposition", "hold", "none")
 
 
 class RobotFault(RuntimeError):
@@ -53,8 +53,9 @@ class RealBackend(Backend):
 
     ``reset_mode``: ``"prompt"`` relaxes the servos and waits for a person to reposition the
     robot (``prompt(text)``, by default ``input``), then holds the start pose for
-    ``hold_time``; ``"hold"`` only holds the start pose; ``"none"`` neither; ``"auto"``
-    prompts on a real board and holds on a virtual one.
+    ``hold_time``; ``"reposition"`` asks the virtual world to put the body back (what the
+    person does on a real robot), then holds; ``"hold"`` only holds the start pose;
+    ``"none"`` neither; ``"auto"`` prompts on a real board and repositions a virtual one.
     """
 
     name = "real"
@@ -62,7 +63,7 @@ class RealBackend(Backend):
 
     def __init__(self, addresses: Addresses | dict | None = None, keys: str | None = None, reset_mode: str = "auto",
                  hold_time: float = 1.0, prompt: Callable[[str], None] | None = None, connect_timeout: float = 15.0,
-                 silence_timeout: float = 0.5, context: zmq.Context | None = None) -> None:
+                 silence_timeout: float = 1.0, context: zmq.Context | None = None) -> None:
         if reset_mode not in RESET_MODES:
             raise ValueError(f"reset_mode must be one of {RESET_MODES}, got {reset_mode!r}")
         if isinstance(addresses, dict):
@@ -168,39 +169,78 @@ class RealBackend(Backend):
             f"the pose process at {self.addresses.pose_pub} sends poses but has not seen the robot's tag for "
             f"{timeout:.0f} s: put the robot on the floor board, tag up, in view of the camera")
 
-    def _hold(self, joint_angles: np.ndarray, duration: float) -> None:
-        """Send the pose at 20 Hz for ``duration`` s, and check the control process applies it."""
-        end = messages.now() + duration
-        seq = self._command("setpoint", joint_angles)
-        while messages.now() < end:
-            self._wait_until(min(end, messages.now() + robot.CONTROL_DT))
-            seq = self._command("setpoint", joint_angles)
-        self._wait_until(messages.now() + robot.CONTROL_DT)
-        applied = max((b["command_seq"] for _, b in self.telemetry[-5:]), default=-1)
-        if applied < seq - 10:
-            raise RobotNotReady(
-                f"the control process at {self.addresses.control_sub} does not apply our commands (last applied "
-                f"{applied}, sent {seq}): check the --control-sub address")
+    def _reposition(self, start: StartPose, joint_angles: np.ndarray, rng: np.random.Generator) -> None:
+        """Ask the virtual world to put the body in the start pose (REQ, 5 s)."""
+        import uuid
+
+        sock = open_socket(self.context, zmq.REQ, self.addresses.virtual_rep, bind=False, security=self.security)
+        try:
+            send(sock, "reposition", request_id=uuid.uuid4().hex, start=start,
+                 joint_pos=np.asarray(joint_angles, np.float64), seed=int(rng.integers(2**31)))
+            if not sock.poll(5000):
+                raise RobotNotReady(f"the virtual world at {self.addresses.virtual_rep} did not answer a reposition "
+                                    "request within 5 s: is `realant robot up --virtual` running?")
+            _, reply = messages.decode(sock.recv_multipart(), expect=("repositioned",))
+            if not reply["ok"]:
+                raise RobotNotReady(f"the virtual world refused to reposition the robot: {reply['detail']}")
+        finally:
+            sock.close(linger=0)
+
+    def _pose_problem(self, since: int, timeout: float) -> str:
+        if len(self.poses) == since:
+            return (f"no poses from the pose process at {self.addresses.pose_pub} within {timeout:.0f} s: "
+                    "is `realant robot up` running, and is the camera on?")
+        reasons = {str((p.get("quality") or {}).get("reason", "")) for _, p in self.poses[since:][-5:]}
+        return (f"the pose process at {self.addresses.pose_pub} sends poses but has not seen the robot's tag for "
+                f"{timeout:.0f} s ({'; '.join(sorted(reasons))}): put the robot on the floor board, tag up, "
+                "in view of the camera")
 
     # -- the Backend interface ------------------------------------------------------------------
     def reset(self, start: StartPose, joint_angles: np.ndarray, rng: np.random.Generator) -> Measurement:
+        """Relax, (prompt,) hold the start pose, wait for a found pose; then start the 20 Hz clock."""
         self._clear_recording()
         self.wait_ready(need_pose=False)
+        self.relax()  # servos safe, and any standing fault acknowledged
         mode = self.reset_mode
         if mode == "auto":
-            mode = "hold" if "virtual" in self.board_kind else "prompt"
+            mode = "reposition" if "virtual" in self.board_kind else "prompt"
         if mode == "prompt":
-            self.relax()
             where = "lying flat, legs out" if start == "lying" else "standing on its feet"
             self.prompt(f"Put the robot {where} at the middle of the floor board, facing +x (the board's arrow)")
-        if mode in ("prompt", "hold"):
-            self._hold(np.asarray(joint_angles, np.float64), self.hold_time)
-        self.wait_ready()
+        if mode == "reposition":
+            self._reposition(start, joint_angles, rng)
+        hold = mode in ("prompt", "reposition", "hold")
+        q = np.asarray(joint_angles, np.float64)
+        t_start = messages.now()
+        end_hold, deadline = t_start + (self.hold_time if hold else 0.0), t_start + self.connect_timeout
+        first_pose, seq = len(self.poses), -1
+        while True:  # hold the pose (20 Hz keeps every watchdog quiet) until held long enough and seen
+            if hold:
+                seq = self._command("setpoint", q)
+            now = self._wait_until(messages.now() + robot.CONTROL_DT)
+            if now >= end_hold:
+                fresh = [p for r, p in self.poses[first_pose:] if r >= end_hold - robot.CONTROL_DT]
+                if fresh and fresh[-1]["found"] and self.telemetry and now - self.telemetry[-1][0] < self.silence_timeout:
+                    break
+            if now > deadline:
+                if self.telemetry and now - self.telemetry[-1][0] >= self.silence_timeout:
+                    raise RobotNotReady(f"the control process at {self.addresses.control_pub} stopped sending telemetry")
+                raise RobotNotReady(self._pose_problem(first_pose, self.connect_timeout))
+        if hold:
+            applied = self.telemetry[-1][1]["command_seq"]
+            if applied < seq - 10:
+                raise RobotNotReady(
+                    f"the control process at {self.addresses.control_sub} does not apply our commands (last applied "
+                    f"{applied}, sent {seq}): check the --control-sub address")
+        if self.faults:
+            f = self.faults[-1]
+            raise RobotFault(f"control process fault during the reset, {f['code']}: {f['detail']}")
         self._clear_recording()
-        end = messages.now() + self.connect_timeout
         while not (self.telemetry and self.poses and self.poses[-1][1]["found"]):
-            if messages.now() > end:
-                raise RobotNotReady(f"no fresh telemetry and pose within {self.connect_timeout:.0f} s of the reset")
+            if hold:
+                self._command("setpoint", q)
+            if messages.now() > deadline + 1.0:
+                raise RobotNotReady(self._pose_problem(0, self.connect_timeout))
             self._wait_until(messages.now() + 0.01)
         now = messages.now()
         self._t0, self._deadline = now, now + robot.CONTROL_DT

@@ -106,7 +106,7 @@ class RolloutServer:
 
     def __init__(self, addresses: Addresses | None = None, log_dir: str | Path = "episodes", keys: str | None = None,
                  reset_mode: str = "auto", hold_time: float = 1.0, prompt: Callable[[str], None] | None = None,
-                 silence_timeout: float = 0.5, connect_timeout: float = 15.0) -> None:
+                 silence_timeout: float = 1.0, connect_timeout: float = 15.0) -> None:
         self.addresses = addresses or Addresses()
         self.log_dir = Path(log_dir)
         self.backend_kwargs = dict(addresses=self.addresses, keys=keys, reset_mode=reset_mode, hold_time=hold_time,
@@ -190,8 +190,10 @@ class RolloutServer:
         import torch
 
         torch.set_num_threads(1)  # a forward pass of a small MLP: one thread, leave the cores to the robot
-        if req["reset"] not in ("prompt", "hold", "none", "auto"):
-            raise BadRequest(f"reset must be prompt, hold, none or auto, got {req['reset']!r}")
+        from realant_edu.runtime.real_backend import RESET_MODES
+
+        if req["reset"] not in RESET_MODES:
+            raise BadRequest(f"reset must be one of {RESET_MODES}, got {req['reset']!r}")
         env = self._env(req["task"], req["steps"])
         obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
         policy = Policy(req, obs_dim, act_dim)
@@ -286,3 +288,36 @@ class RolloutServer:
             self.security.close()
         self.context.term()
 
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m realant_edu.runtime.rollout [--log-dir DIR] [addresses]``."""
+    import argparse
+    import sys
+
+    from realant_edu.runtime.service import raise_priority, setup_logging, stop_on_signals
+    from realant_edu.runtime.transport import add_address_arguments, addresses_from_args
+
+    p = argparse.ArgumentParser(prog="python -m realant_edu.runtime.rollout", description=__doc__.split("\n")[0])
+    p.add_argument("--log-dir", default="episodes", help="where episode logs go (one folder per run)")
+    p.add_argument("--hold-time", type=float, default=1.0, help="s to hold the start pose before an episode")
+    p.add_argument("--silence-timeout", type=float, default=1.0, help="s without telemetry or poses that aborts")
+    add_address_arguments(p)
+    args = p.parse_args(argv)
+    setup_logging("rollout")
+    raise_priority()
+    stop = stop_on_signals()
+    server = RolloutServer(addresses_from_args(args), args.log_dir, args.keys, hold_time=args.hold_time,
+                           silence_timeout=args.silence_timeout,
+                           prompt=lambda text: (print(text, "[Enter]", flush=True), sys.stdin.readline()))
+    log.info("rollout server on %s (status on %s); episode logs in %s", server.addresses.rollout_rep,
+             server.addresses.rollout_pub, server.log_dir)
+    import threading
+
+    threading.Thread(target=lambda: (stop.wait(), server.stop()), daemon=True).start()
+    server.serve()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -45,3 +45,19 @@ class Heartbeat:
             send(self.sock, "status", process=self.process, stamp=now, pid=os.getpid(), state=state,
                  counters={k: v for k, v in counters.items() if isinstance(v, (int, float, str, bool))})
             self._next = now + self.period
+
+
+def raise_priority(nice: int = -10) -> bool:
+    """Ask for a higher scheduling priority (a smaller nice value) for a process on the 20 Hz path.
+
+    The control process, the rollout server and the virtual world sleep most of the time but
+    must wake on time; on a busy machine this keeps their clock steady. Without the right
+    (an ordinary user), it quietly keeps the normal priority.
+    """
+    try:
+        current = os.getpriority(os.PRIO_PROCESS, 0)
+        if current > nice:
+            os.setpriority(os.PRIO_PROCESS, 0, nice)
+        return True
+    except (PermissionError, OSError, AttributeError):
+        return False

@@ -30,6 +30,7 @@ PORT_CONTROL_SUB = 5572
 PORT_POSE_PUB = 5573
 PORT_ROLLOUT_PUB = 5574
 PORT_SCENE_PUB = 5575
+PORT_VIRTUAL_REP = 5576
 
 
 @dataclass(frozen=True)
@@ -50,6 +51,8 @@ class Addresses:
     """rollout server: status and episode progress (PUB, bound by rollout)"""
     scene_pub: str = f"tcp://127.0.0.1:{PORT_SCENE_PUB}"
     """virtual robot only: the simulated body's true state, for the synthetic camera (PUB)"""
+    virtual_rep: str = f"tcp://127.0.0.1:{PORT_VIRTUAL_REP}"
+    """virtual robot only: reposition requests, the virtual stand-in for a person's hands (REP)"""
 
     def to_dict(self) -> dict[str, str]:
         return asdict(self)

@@ -6,7 +6,10 @@ emulated AX-12As and the MuJoCo body, in real time) and publishes the body's tru
 the pty exactly as it would to an OpenCM9.04; nothing downstream knows the robot is virtual
 except the board kind in its HELLO reply.
 
-    python -m realant_edu.runtime.virtual_world --port-file PATH [--scene-pub ADDR]
+    python -m realant_edu.runtime.virtual_world --port-file PATH [--scene-pub ADDR] [--virtual-rep ADDR]
+
+It also answers ``reposition`` requests (REP): the rollout server's stand-in for the person
+who puts a real robot back on the board between episodes.
 """
 
 from __future__ import annotations
@@ -21,15 +24,30 @@ import zmq
 
 from realant_edu import robot
 from realant_edu.runtime import messages
-from realant_edu.runtime.service import Heartbeat, setup_logging, stop_on_signals
+from realant_edu.runtime.service import Heartbeat, raise_priority, setup_logging, stop_on_signals
 from realant_edu.runtime.transport import Addresses, open_socket, send
 
-SCENE_HZ = 100.0  # state samples a second: finer than any camera's frame rate
+SCENE_HZ = 60.0  # state samples a second: as fine as a fast camera's frame rate
 
 
-def run(port_file: str | None, scene_pub: str, start: str = "lying", seed: int = 0,
+def reposition(board, body: dict) -> dict:
+    """Answer a ``reposition`` request: reset the body to the start pose, facing +x at the origin."""
+    if body["start"] not in ("lying", "standing"):
+        return {"ok": False, "detail": f"start must be lying or standing, got {body['start']!r}"}
+    q = np.clip(body["joint_pos"], robot.JOINT_LOWER, robot.JOINT_UPPER)
+    with board.robot.lock:
+        # VirtualRobot.reset rewinds the simulation clock, which is also the board's clock: a
+        # board whose clock runs backwards stops its telemetry. Keep the clock going.
+        t = board.robot.sim.data.time
+        board.robot.reset(body["start"], q, np.random.default_rng(body["seed"]))
+        board.robot.sim.data.time = t
+    return {"ok": True, "detail": ""}
+
+
+def run(port_file: str | None, scene_pub: str, virtual_rep: str, start: str = "lying", seed: int = 0,
         rate: float = SCENE_HZ, stop=None) -> int:
     log = setup_logging("virtual")
+    raise_priority()
     stop = stop or stop_on_signals()
     from realant_edu.hardware.virtual_board import VirtualBoard
 
@@ -45,6 +63,8 @@ def run(port_file: str | None, scene_pub: str, start: str = "lying", seed: int =
     log.info("virtual board on %s; scene on %s", port, scene_pub)
     ctx = zmq.Context()
     pub = open_socket(ctx, zmq.PUB, scene_pub, bind=True)
+    rep = open_socket(ctx, zmq.REP, virtual_rep, bind=True)
+    requests = {"repositions": 0, "rejected": 0}
     beat = Heartbeat(pub, "virtual")
     seq = 0
     next_t = messages.now()
@@ -52,9 +72,20 @@ def run(port_file: str | None, scene_pub: str, start: str = "lying", seed: int =
         while not stop.is_set():
             next_t += 1.0 / rate
             delay = next_t - messages.now()
-            if delay > 0:
-                stop.wait(delay)
-            else:
+            if delay > 0 and rep.poll(int(delay * 1000)):
+                frames = rep.recv_multipart()
+                try:
+                    _, body = messages.decode(frames, expect=("reposition",))
+                    reply = {"request_id": body["request_id"], **reposition(board, body)}
+                    requests["repositions"] += 1
+                    log.info("repositioned the body: %s", body["start"])
+                except messages.MessageError as e:
+                    requests["rejected"] += 1
+                    log.warning("rejected a request: %s", e)
+                    reply = {"request_id": "", "ok": False, "detail": str(e)}
+                send(rep, "repositioned", **reply)
+                continue
+            if delay <= 0:
                 next_t = messages.now()
             with board.robot.lock:
                 m = board.robot.sim.measure()
@@ -63,10 +94,11 @@ def run(port_file: str | None, scene_pub: str, start: str = "lying", seed: int =
                  rotation=m.rotation, joint_pos=m.joint_pos)
             seq += 1
             beat("running", {"scene": seq, "port": port, "overruns": board.robot.overruns,
-                             "dropped_output": board.dropped_output})
+                             "dropped_output": board.dropped_output, **requests})
     finally:
         board.stop()
         pub.close(linger=0)
+        rep.close(linger=0)
         ctx.term()
         log.info("virtual board stopped")
     return 0
@@ -76,10 +108,11 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m realant_edu.runtime.virtual_world", description=__doc__.split("\n")[0])
     p.add_argument("--port-file", help="write the pty's name here once it is open")
     p.add_argument("--scene-pub", default=Addresses().scene_pub)
+    p.add_argument("--virtual-rep", default=Addresses().virtual_rep)
     p.add_argument("--start", choices=("lying", "standing"), default="lying")
     p.add_argument("--seed", type=int, default=0)
     args = p.parse_args(argv)
-    return run(args.port_file, args.scene_pub, args.start, args.seed)
+    return run(args.port_file, args.scene_pub, args.virtual_rep, args.start, args.seed)
 
 
 if __name__ == "__main__":
