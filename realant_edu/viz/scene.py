@@ -136,10 +136,14 @@ def build_floor(vis: Any, board: bool = True) -> None:
 
     ticks = np.arange(-GRID_HALF_WIDTH, GRID_HALF_WIDTH + GRID_STEP / 2, GRID_STEP)
     z = -FLOOR_BOARD_THICKNESS / 2  # under the board's top face, so the board hides it
-    ends = []
-    for v in ticks:
-        ends += [[v, -GRID_HALF_WIDTH, z], [v, GRID_HALF_WIDTH, z], [-GRID_HALF_WIDTH, v, z], [GRID_HALF_WIDTH, v, z]]
-    pts = np.array(ends, dtype=np.float32).T
+    # One segment per cell edge, not one line across the grid: software WebGL (SwiftShader)
+    # drops whole lines that cross the camera's near plane, which blanked the grid's near half.
+    a, b = np.meshgrid(ticks, ticks[:-1], indexing="ij")
+    a, b = a.ravel(), b.ravel()
+    zs = np.full_like(a, z)
+    along_y = np.stack([np.stack([a, b, zs], 1), np.stack([a, b + GRID_STEP, zs], 1)], 1)
+    along_x = along_y[:, :, [1, 0, 2]]
+    pts = np.concatenate([along_y, along_x]).reshape(-1, 3).astype(np.float32).T
     vis["floor/grid"].set_object(g.LineSegments(g.PointsGeometry(pts), g.LineBasicMaterial(color=COLORS["grid"])))
     if board:
         w, h = FLOOR_BOARD_SIZE

@@ -11,9 +11,9 @@ from realant_edu.viz.scene import COLORS
 
 from .helpers import color_mask, load_rgb, needs_chromium
 
-pytestmark = [pytest.mark.browser, needs_chromium]
+pytestmark = [pytest.mark.browser, pytest.mark.slow, needs_chromium]
 
-SIZE = (640, 480)
+SIZE = (480, 360)
 
 
 def _assert_robot_visible(img: np.ndarray, where: str) -> None:
@@ -35,8 +35,8 @@ def test_saved_html_replay_shows_the_robot_moving(scripted_log, tmp_path):
     page = tmp_path / "replay.html"
     replay_html(scripted_log, page)
     end = scripted_log.time[-1]
-    first = load_rgb(screenshot(f"{page.as_uri()}#t=0", tmp_path / "t0.png", SIZE))
-    last = load_rgb(screenshot(f"{page.as_uri()}#t={end:.2f}", tmp_path / "t1.png", SIZE))
+    first = load_rgb(screenshot(f"{page.as_uri()}#t=0", tmp_path / "t0.png", SIZE, settle_ms=2500))
+    last = load_rgb(screenshot(f"{page.as_uri()}#t={end:.2f}", tmp_path / "t1.png", SIZE, settle_ms=2500))
     _assert_robot_visible(first, "replay at t=0")
     _assert_robot_visible(last, f"replay at t={end:.2f}")
     # lying flat at t=0, standing and turned by the end: the legs' pixels move
@@ -53,12 +53,12 @@ def test_live_meshcat_page_follows_the_env(tmp_path):
     with MeshcatViewer() as viewer:
         env = attach(gym.make("RealAnt-Stand-v0"), viewer)
         env.reset(seed=0)
-        lying = load_rgb(screenshot(viewer.url, tmp_path / "live0.png", SIZE))
+        lying = load_rgb(screenshot(viewer.url, tmp_path / "live0.png", SIZE, settle_ms=2500))
         stand = R.joint_targets_to_action(R.standing_joint_angles())
         for _ in range(30):
             env.step(stand)
         assert viewer.flush(timeout=10)
-        standing = load_rgb(screenshot(viewer.url, tmp_path / "live1.png", SIZE))
+        standing = load_rgb(screenshot(viewer.url, tmp_path / "live1.png", SIZE, settle_ms=2500))
         env.close()
     _assert_robot_visible(lying, "live view after reset")
     _assert_robot_visible(standing, "live view after 30 steps")

@@ -87,3 +87,15 @@ def test_bad_source_is_refused():
 
     with pytest.raises(ValueError, match="source must be"):
         attach(gym.make("RealAnt-Walk-v0"), viewer=object(), source="camera")
+
+
+def test_notebook_display_is_an_iframe_on_the_viewer(viewer):
+    html = viewer._repr_html_()
+    assert f'src="{viewer.url}"' in html and viewer.url.startswith("http://127.0.0.1:")
+
+
+def test_public_names_resolve():
+    import realant_edu.viz as viz
+
+    for name in viz.__all__:
+        assert callable(getattr(viz, name)), name
