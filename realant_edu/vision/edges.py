@@ -24,7 +24,7 @@ def refine_corners(
 
     Returns the corners (N, 4, 2) float32, each marker's edge contrast (N,) in grey levels
     (light minus dark across its sides) and edge width (N,) in px (the spread of the
-    gradient across an edge: about 1 px for a sharp image, more with blur). ``cells`` is
+    gradient across its blurriest side: about 0.9 px for a sharp image, more with blur). ``cells`` is
     the marker's width in cells (4x4 bits plus the black border: 6). A corner that would
     move more than ``max_shift_px`` keeps its input value.
     """
@@ -62,7 +62,7 @@ def refine_corners(
     edge = (g * mid).sum(axis=-1) / np.maximum(weight, 1e-9)
     spread = np.sqrt((g * (mid - edge[..., None]) ** 2).sum(axis=-1) / np.maximum(weight, 1e-9))
     contrast = np.median(weight.reshape(len(c), -1), axis=1)
-    width = np.median(spread.reshape(len(c), -1), axis=1)
+    width = np.median(spread, axis=2).max(axis=1)  # the blurriest side: motion smears some sides only
     q = base + n[:, :, None, :] * edge[..., None]  # edge points (N, 4, S, 2)
     ok = weight > 0.25 * np.median(weight, axis=-1, keepdims=True)
     lines = _fit_lines(q, ok)  # (N, 4, 3): a x + b y = c

@@ -57,11 +57,11 @@ def _texture(sheet: str) -> tuple[np.ndarray, tuple[float, float], str]:
 
 def _ruler(ax, x0: float, y0: float, length: float = 100.0) -> None:
     ax.plot([x0, x0 + length], [y0, y0], color="k", lw=0.6)
-    for mm in range(int(length) + 1):
-        tick = 4.0 if mm % 10 == 0 else (2.5 if mm % 5 == 0 else 1.5)
-        ax.plot([x0 + mm, x0 + mm], [y0, y0 + tick], color="k", lw=0.3)
-        if mm % 10 == 0:
-            ax.text(x0 + mm, y0 + 5, str(mm // 10), ha="center", va="bottom", fontsize=5)
+    mm = np.arange(int(length) + 1)
+    ticks = np.where(mm % 10 == 0, 4.0, np.where(mm % 5 == 0, 2.5, 1.5))
+    ax.vlines(x0 + mm, y0, y0 + ticks, color="k", lw=0.3)
+    for cm in range(0, int(length) + 1, 10):
+        ax.text(x0 + cm, y0 + 5, str(cm // 10), ha="center", va="bottom", fontsize=5)
     ax.text(x0 + length + 3, y0, f"{length:.0f} mm (cm marks): measure this before use; "
             "print at 100 % / actual size", va="center", fontsize=6)
 

@@ -56,20 +56,27 @@ class TrackerConfig:
     """markers of the robot's tag board (of 4) needed for a pose"""
     min_floor_markers: int = 4
     """markers of the floor board (of 35) needed to (re)locate the board"""
-    max_reprojection_px: float = 1.0
-    """largest RMS reprojection error of a board pose that is trusted (px)"""
-    max_edge_width_px: float = 1.35
-    """markers whose edges are more blurred than this (gradient spread, px; ~0.9 when sharp,
-    1.25 with 5 px of motion blur, 1.45 with 7 px) are not used: blurred corners give wrong poses"""
+    max_reprojection_px: float = 0.4
+    """largest RMS reprojection error of a board pose that is trusted (px). Sharp synthetic
+    frames give 0.02-0.1 px; motion blur that bends the corners gives 0.5 px and poses
+    several degrees off. A real camera with a poor calibration may need more (watch the
+    value in `realant track`'s messages)"""
+    max_edge_width_px: float = 1.45
+    """markers whose blurriest side is wider than this (gradient spread, px; 0.9-1.1 when
+    sharp, 1.3 with 4 px of motion blur, 1.5-1.65 with 6 px) are not used: blurred corners give
+    wrong poses"""
     min_contrast: float = 40.0
     """markers with less light-dark contrast than this (grey levels) are not used"""
     ambiguity_ratio: float = 2.0
     """IPPE's second solution counts as a rival when its error is within this factor"""
     static_camera: bool = True
     """keep the last floor-board pose when the board is not seen (the camera does not move)"""
+    threshold_window_px: int = 11
+    """adaptive-threshold window (px, odd): one window, about 2 marker cells at 1 m, instead of
+    ArUco's three (3, 13, 23), which finds as many markers here in half the time"""
     corner_refinement: str = "edges"
-    """'edges' (lines fitted to the marker's sides, :mod:`edges`), or ArUco's own 'subpix',
-    'contour' or 'none'"""
+    """'edges' (ArUco's sub-pixel corners, then lines fitted to the marker's sides, see
+    :mod:`edges`), or ArUco's own 'subpix', 'contour' or 'none'"""
 
 
 @dataclass
@@ -112,6 +119,10 @@ class PoseTracker:
         if self.config.corner_refinement not in methods:
             raise ValueError(f"corner_refinement must be one of {list(methods)}, got {self.config.corner_refinement!r}")
         params.cornerRefinementMethod = methods[self.config.corner_refinement]
+        w = int(self.config.threshold_window_px)
+        if w < 3 or w % 2 == 0:
+            raise ValueError(f"threshold_window_px must be odd and >= 3, got {self.config.threshold_window_px!r}")
+        params.adaptiveThreshWinSizeMin = params.adaptiveThreshWinSizeMax = w
         self.detector = cv2.aruco.ArucoDetector(get_dictionary(robot_board.dictionary), params)
         self.robot_board, self.floor_board = robot_board, floor_board
         self._robot_cv, self._floor_cv = robot_board.cv_board(), floor_board.cv_board()

@@ -45,9 +45,13 @@ def test_printed_texture_matches_the_board():
 def test_sheets_are_written_at_true_scale(tmp_path):
     from realant_edu.cli import main
 
-    assert main(["tags", "--out", str(tmp_path)]) == 0
+    from realant_edu.vision.printing import write_sheet
+
+    assert main(["tags", "--out", str(tmp_path), "--sheets", "robot", "floor"]) == 0
     pdfs = sorted(p.name for p in tmp_path.glob("*.pdf"))
-    assert len(pdfs) == 8 and "robot_a4.pdf" in pdfs and "floor_letter.pdf" in pdfs
+    assert pdfs == ["floor_a4.pdf", "floor_letter.pdf", "robot_a4.pdf", "robot_letter.pdf"]
+    with pytest.raises(ValueError, match="paper must be one of"):
+        write_sheet("robot", "a3", tmp_path / "x.pdf")
     box = re.search(rb"MediaBox \[ ?0 0 ([\d.]+) ([\d.]+) ?\]", (tmp_path / "robot_a4.pdf").read_bytes())
     assert float(box[1]) == pytest.approx(297 / 25.4 * 72, abs=0.1) and float(box[2]) == pytest.approx(210 / 25.4 * 72, abs=0.1)
     box = re.search(rb"MediaBox \[ ?0 0 ([\d.]+) ([\d.]+) ?\]", (tmp_path / "floor_letter.pdf").read_bytes())

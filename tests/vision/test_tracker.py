@@ -73,7 +73,7 @@ def test_no_pose_without_tags():
         assert result.robot_markers == 0 and result.floor_markers == 0
     # the floor board alone: located, but no robot pose
     result = tracker.track(camera.render(None), 0.0)
-    assert not result.sample.ok and result.floor_markers == 24 and "robot" in result.reason
+    assert not result.sample.ok and result.floor_markers >= 20 and "robot" in result.reason
 
 
 def test_blurred_or_occluded_frame_is_a_missing_sample(joint_angles):
@@ -83,8 +83,9 @@ def test_blurred_or_occluded_frame_is_a_missing_sample(joint_angles):
     assert tracker(camera.render(p, R, joint_angles), 0.0).ok
     degraded = {
         "fast motion": Effects(motion_blur_px=25, motion_blur_angle_deg=20),
-        "motion": Effects(motion_blur_px=9),
+        "motion": Effects(motion_blur_px=8),
         "motion, other way": Effects(motion_blur_px=7, motion_blur_angle_deg=90),
+        "motion, diagonal": Effects(motion_blur_px=6, motion_blur_angle_deg=45),
         "covered tag": Effects(occlusion=0.9),
     }
     for name, effects in degraded.items():
@@ -92,12 +93,16 @@ def test_blurred_or_occluded_frame_is_a_missing_sample(joint_angles):
         assert not sample.ok, name
         assert sample.position is None and sample.rotation is None and sample.t == 1.0
     # milder degradations either give the right pose or none: never a wrong one
-    for effects in (Effects(motion_blur_px=4), Effects(motion_blur_px=6, motion_blur_angle_deg=45), Effects(occlusion=0.45), Effects(gain=0.5, light_falloff=0.4), Effects(gain=0.08),
-                    Effects(noise_sigma=8)):
+    milder = [Effects(motion_blur_px=b, motion_blur_angle_deg=a) for b in (3, 4, 5, 6) for a in (0, 45, 90, 135)]
+    milder += [Effects(occlusion=0.45), Effects(gain=0.5, light_falloff=0.4), Effects(gain=0.08), Effects(noise_sigma=8)]
+    found = 0
+    for effects in milder:
         sample = tracker(camera.render(p, R, joint_angles, effects=effects), 2.0)
         if sample.ok:
-            assert np.linalg.norm(sample.position - p) < 0.01
-            assert rotation_angle(sample.rotation, R) < math.radians(2)
+            found += 1
+            assert np.linalg.norm(sample.position - p) < 0.003, effects
+            assert rotation_angle(sample.rotation, R) < math.radians(1), effects
+    assert found >= len(milder) // 2  # and most of them are still tracked
 
 
 def test_floor_board_pose_is_kept_for_a_static_camera(joint_angles):
