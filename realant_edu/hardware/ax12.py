@@ -103,6 +103,19 @@ def to_signed_11bit(value: int) -> int:
     return magnitude | DIRECTION_BIT if value < 0 else magnitude
 
 
+def registers_11bit(values) -> list[int]:
+    """Many signed values at once -> 11-bit direction-flagged registers (magnitude clipped to 1023)."""
+    import numpy as np
+
+    v = np.rint(np.asarray(values, dtype=np.float64))
+    magnitude = np.minimum(np.abs(v), 1023).astype(np.int64)
+    return (magnitude | np.where(v < 0, DIRECTION_BIT, 0)).tolist()
+
+
+SPEED_UNIT = robot.SERVO_SPEED_RPM_PER_UNIT * RPM_TO_RAD_S  # rad/s a unit of present speed
+LOAD_UNIT = robot.SERVO_LOAD_PER_UNIT * robot.SERVO_STALL_TORQUE  # N*m a unit of present load
+
+
 def speed_to_rad_s(raw: int) -> float:
     """Present speed register -> rad/s, positive when the position register grows."""
     return signed_11bit(raw) * robot.SERVO_SPEED_RPM_PER_UNIT * RPM_TO_RAD_S

@@ -13,6 +13,12 @@ from realant_edu.hardware import ax12
 from realant_edu.hardware import protocol as p
 
 
+_TEMPERATURE_LIMIT, _MIN_VOLTAGE, _MAX_VOLTAGE, _SHUTDOWN = 11, 12, 13, 18
+_TORQUE_ENABLE = ax12.register("torque_enable").address
+_VOLTAGE = ax12.register("present_voltage").address
+_TEMPERATURE = ax12.register("present_temperature").address
+
+
 class EmulatedAX12:
     """One AX-12A on an emulated bus."""
 
@@ -50,27 +56,24 @@ class EmulatedAX12:
     @property
     def error(self) -> int:
         """The status packet error byte this servo reports now."""
-        err = 0
-        if self.get("present_temperature") > self.get("temperature_limit"):
-            err |= p.ERROR_OVERHEATING
-        volts = self.get("present_voltage")
-        if not self.get("min_voltage_limit") <= volts <= self.get("max_voltage_limit"):
+        t = self.table
+        err = p.ERROR_OVERHEATING if t[_TEMPERATURE] > t[_TEMPERATURE_LIMIT] else 0
+        if not t[_MIN_VOLTAGE] <= t[_VOLTAGE] <= t[_MAX_VOLTAGE]:
             err |= p.ERROR_VOLTAGE
         return err
 
     def torque_active(self) -> bool:
         """Whether the motor is driven: enabled and not shut down by an alarm."""
-        shut = self.error & self.get("shutdown")
-        if shut:
-            self.set("torque_enable", 0)
-        return bool(self.get("torque_enable")) and not shut
+        if self.error & self.table[_SHUTDOWN]:
+            self.table[_TORQUE_ENABLE] = 0
+        return bool(self.table[_TORQUE_ENABLE])
 
     # -- the bus --------------------------------------------------------------------------
     def handle(self, packet: p.Packet) -> bytes | None:
         """Act on an instruction packet; return the status packet bytes, or None (no answer)."""
         if not self.answering:
             return None
-        mine = packet.servo_id == self.servo_id
+        mine = packet.servo_id == self.table[3]
         if not (mine or packet.servo_id == p.BROADCAST_ID):
             return None
         ins, prm = packet.code, packet.params
@@ -126,14 +129,20 @@ class EmulatedBus:
         self._reader = p.PacketReader()
 
     def transact(self, data: bytes) -> bytes:
-        """Deliver instruction bytes to every servo; return what they answered."""
+        """Deliver instruction bytes to the servos; return what they answered."""
         out = bytearray()
         for packet in self._reader.feed(data):
-            for servo in list(self.servos.values()):
+            if packet.servo_id == p.BROADCAST_ID:
+                targets = list(self.servos.values())
+            else:
+                target = self.servos.get(packet.servo_id)
+                targets = [target] if target is not None else []
+            for servo in targets:
                 reply = servo.handle(packet)
                 if reply:
                     out += reply
-            self.servos = {s.servo_id: s for s in self.servos.values()}  # a WRITE may change an ID
+            if packet.code == p.WRITE and packet.params[:1] == b"\x03":  # an ID changed
+                self.servos = {s.table[3]: s for s in self.servos.values()}
         return bytes(out)
 
 

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import os
 import select
+import struct
 import threading
 import time
 import tty
@@ -64,6 +65,8 @@ class VirtualRobot:
         m = self.sim.model
         self._gain = m.actuator_gainprm[:, 0].copy()
         self._bias = m.actuator_biasprm[:, :3].copy()
+        self._forcerange = m.actuator_forcerange.copy()
+        self._drive = [None] * robot.NUM_JOINTS  # (torque on, torque limit register) last applied
         self.overruns = 0  # times the simulation fell too far behind real time and skipped
         self._write_present()
 
@@ -78,7 +81,11 @@ class VirtualRobot:
     def reset(self, start, joint_angles, rng) -> None:
         """Reset the body to a start pose (servos keep their registers; goals follow the pose)."""
         with self.lock:
-            self.sim.reset(start, joint_angles, rng)
+            m = self.sim.model
+            m.actuator_gainprm[:, 0], m.actuator_biasprm[:, :3] = self._gain, self._bias
+            m.actuator_forcerange[:] = self._forcerange
+            self._drive = [None] * robot.NUM_JOINTS
+            self.sim.reset(start, joint_angles, rng)  # settles with the servos on, as the sim does
             goals = self.mounting.angles_to_units(joint_angles)
             for servo, g in zip(self.servos, goals):
                 servo.set("goal_position", int(g))
@@ -87,15 +94,17 @@ class VirtualRobot:
     def step(self) -> None:
         """One physics step (5 ms): registers -> actuators, simulate, joints -> registers."""
         m, d = self.sim.model, self.sim.data
-        goals = np.array([s.get("goal_position") for s in self.servos], dtype=np.float64)
+        goals = np.array([_u16(s.table, _GOAL) for s in self.servos], dtype=np.float64)
         d.ctrl[:] = self.mounting.units_to_angles(goals)
         for j, s in enumerate(self.servos):
             on = s.torque_active()
-            m.actuator_gainprm[j, 0] = self._gain[j] if on else 0.0
-            m.actuator_biasprm[j, :3] = self._bias[j] if on else 0.0
-            register = min(s.get("torque_limit"), s.get("max_torque"))
-            limit = self.servo_model.torque_limit * register / robot.SERVO_TORQUE_LIMIT_REGISTER
-            m.actuator_forcerange[j] = (-limit, limit)
+            register = min(_u16(s.table, _TORQUE_LIMIT), _u16(s.table, _MAX_TORQUE))
+            if (on, register) != self._drive[j]:  # touch the model only when a servo changes
+                self._drive[j] = (on, register)
+                m.actuator_gainprm[j, 0] = self._gain[j] if on else 0.0
+                m.actuator_biasprm[j, :3] = self._bias[j] if on else 0.0
+                limit = self.servo_model.torque_limit * register / robot.SERVO_TORQUE_LIMIT_REGISTER
+                m.actuator_forcerange[j] = (-limit, limit)
         self._mj.mj_step(m, d)
         self._write_present()
 
@@ -114,13 +123,25 @@ class VirtualRobot:
         direction = self.mounting.directions
         qd = d.qvel[sim.joint_dof_adr] * direction
         tau = sim.joint_torque() * direction
+        volts = int(round(self.supply_v / robot.SERVO_VOLTS_PER_UNIT))
+        speeds = ax12.registers_11bit(qd / ax12.SPEED_UNIT)
+        loads = ax12.registers_11bit(tau / ax12.LOAD_UNIT)
+        temps = np.clip(np.rint(self.ambient_c + self.extra_heat), 0, 255).astype(int).tolist()
+        moving = (np.abs(qd) > 0.05).tolist()
         for j, s in enumerate(self.servos):
-            s.set("present_position", int(units[j]))
-            s.set("present_speed", ax12.rad_s_to_speed(qd[j]))
-            s.set("present_load", ax12.torque_to_load(tau[j]))
-            s.set("present_voltage", int(round(self.supply_v / robot.SERVO_VOLTS_PER_UNIT)))
-            s.set("present_temperature", int(round(self.ambient_c + self.extra_heat[j])))
-            s.set("moving", int(abs(qd[j]) > 0.05))
+            struct.pack_into("<HHHBB", s.table, _PRESENT, int(units[j]), speeds[j], loads[j], volts, temps[j])
+            s.table[_MOVING] = moving[j]
+
+
+def _u16(table: bytearray, address: int) -> int:
+    return table[address] | table[address + 1] << 8
+
+
+_GOAL = ax12.register("goal_position").address
+_TORQUE_LIMIT = ax12.register("torque_limit").address
+_MAX_TORQUE = ax12.register("max_torque").address
+_PRESENT = ax12.STATE_ADDRESS  # present position, speed, load, voltage, temperature: 8 bytes
+_MOVING = ax12.register("moving").address
 
 
 class _PtyRunner:
