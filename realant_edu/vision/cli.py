@@ -126,7 +126,9 @@ def _track(args) -> int:
     from realant_edu.vision.calibration import CameraCalibration
     from realant_edu.vision.draw import annotate
     from realant_edu.vision.pose_stream import DEFAULT_POSE_ADDRESS, run_pose_process
-    from realant_edu.vision.scene import BoardPlacement
+    from dataclasses import replace
+
+    from realant_edu.vision.scene import VIRTUAL_BOARD, BoardPlacement
     from realant_edu.vision.tracker import PoseTracker, TrackerConfig
 
     cap = None
@@ -134,7 +136,7 @@ def _track(args) -> int:
         from realant_edu.vision.synthetic import SyntheticCamera
 
         calibration = CameraCalibration.load(args.calibration) if args.calibration else CameraCalibration.ideal()
-        board = BoardPlacement(0.2, 0.33, 0.0, args.board_thickness)
+        board = replace(VIRTUAL_BOARD, thickness=args.board_thickness)
         frames = capture.synthetic_frames(SyntheticCamera(calibration, board=board, color=True), fps=args.fps)
     else:
         if args.calibration is None:

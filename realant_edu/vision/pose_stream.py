@@ -16,6 +16,7 @@ format ``realant-pose/1``:
 | reason         | str                  | "ok", or why there is no pose |
 | robot_markers  | int                  | markers of the robot's tag board seen (of 4) |
 | reprojection_px| float or None        | RMS reprojection error of the tag board's pose |
+| edge_width_px  | float or None        | blur of the tag's blurriest marker side (px; ~0.9 sharp) |
 | processing_s   | float                | capture to publish (the tracker's share of the latency) |
 | body           | 13 floats (optional) | the estimator's body part (obs 0-12), when the process runs one |
 
@@ -56,6 +57,7 @@ def encode_pose(seq: int, result, sent_at: float | None = None, body: np.ndarray
         "reason": result.reason,
         "robot_markers": int(result.robot_markers),
         "reprojection_px": None if result.reprojection_px is None else float(result.reprojection_px),
+        "edge_width_px": None if result.robot_edge_width_px is None else float(result.robot_edge_width_px),
         "processing_s": float(result.processing_s),
     }
     if body is not None:

@@ -32,10 +32,19 @@ class BoardPlacement:
         return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]]), np.array([self.x, self.y, self.thickness])
 
 
+VIRTUAL_BOARD = BoardPlacement(x=0.20, y=0.33)
+"""Where the synthetic scene puts the floor board: beside the robot's start at the sim's origin."""
+
+
 @dataclass(frozen=True)
 class CameraPlacement:
     """A camera looking from ``position`` at ``target`` (world, m); ``up`` is the world direction
-    that appears towards the top of the image (default +y: the robot walks left to right)."""
+    that appears towards the top of the image (default +y: the robot walks left to right).
+
+    The default hangs 0.85 m above the floor, tilted about 16 deg: at 1280x720 with a Brio's
+    field of view it sees the floor from y = -0.33 m (x -0.45..0.85 m, near edge) to y = 0.56 m
+    (x -0.67..1.07 m, far edge): a robot walking along +x from the origin stays in view ~0.8 m.
+    """
 
     position: tuple[float, float, float] = (0.20, -0.20, 0.85)
     target: tuple[float, float, float] = (0.20, 0.05, 0.0)

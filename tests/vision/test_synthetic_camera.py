@@ -61,17 +61,19 @@ def test_mujoco_robot_through_pixels(joint_angles):
     """The virtual robot's path: MuJoCo state -> synthetic frame -> the real tracker -> pose."""
     from realant_edu.sim.mujoco_backend import MujocoBackend
 
+    from realant_edu.vision.pipeline import VirtualCamera
+
     backend = MujocoBackend()
-    camera = SyntheticCamera(board=BOARD)
-    tracker = PoseTracker(camera.calibration, TrackerConfig(board=BOARD))
+    eye = VirtualCamera(rng=np.random.default_rng(0))
     m = backend.reset("lying", np.zeros(8), np.random.default_rng(0))
     errors = []
     for k in range(12):
         target = standing_joint_angles() * min(1.0, k / 6)
         target[0::2] = 0.3 * math.sin(k)
         m = backend.step(target)
-        sample = tracker(camera.render_measurement(m), m.time)
-        assert sample.ok
+        result = eye.track(m)
+        sample = result.sample
+        assert sample.ok and sample.t == m.time
         errors.append((np.linalg.norm(sample.position - m.position), rotation_angle(sample.rotation, m.rotation)))
     backend.close()
     pos, rot = np.array(errors).T
