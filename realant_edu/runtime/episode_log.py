@@ -157,10 +157,12 @@ class EpisodeRecord:
         idx = a["step_pose"]
         pos = np.full((len(idx), 3), np.nan)
         rot = np.tile(np.eye(3), (len(idx), 1, 1))
+        visible = np.zeros(len(idx))
         last = None
         for i, k in enumerate(idx):  # hold the last seen pose through gaps, for drawing
             if k >= 0 and a["pose_found"][k]:
                 last = k
+                visible[i] = 1.0
             if last is not None:
                 pos[i], rot[i] = a["pose_position"][last], a["pose_rotation"][last]
         if last is None:
@@ -173,7 +175,7 @@ class EpisodeRecord:
         reward = np.concatenate([[np.nan], a["rew"]])
         meta = {k: str(self.meta.get(k, "")) for k in ("task", "backend", "run", "episode", "policy")}
         return EpisodeLog.from_arrays(a["step_time"], pos, rot, joints, joint_target=target, reward=reward,
-                                      velocity_est=a["frame"][:, robot.OBS_VELOCITY], meta=meta)
+                                      observation=a["frame"], tag_visible=visible, meta=meta)
 
     def plot(self, path: str | Path | None = None):
         """A figure of height, joint angles and set-points, reward and step periods (saved if ``path``)."""

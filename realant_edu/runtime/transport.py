@@ -130,15 +130,21 @@ def make_keys(folder: str | Path) -> Path:
 
 
 class Security:
-    """CURVE keys of one process, or none (plain loopback)."""
+    """CURVE keys of one process, or none (plain loopback).
+
+    Servers need the ZAP authenticator, one per context: it starts with the first server
+    socket and accepts only client keys found in ``<keys>/clients/``.
+    """
+
+    _authenticators: dict[int, Any] = {}
 
     def __init__(self, keys: str | Path | None, context: zmq.Context) -> None:
         self.folder = Path(keys) if keys else None
+        self.context = context
         self._auth = None
         if self.folder is None:
             return
         import zmq.auth
-        from zmq.auth.thread import ThreadAuthenticator
 
         for name in ("server.key", "server.key_secret", "client.key_secret"):
             if not (self.folder / name).exists():
@@ -147,13 +153,18 @@ class Security:
                 )
         self.server_public, self.server_secret = zmq.auth.load_certificate(self.folder / "server.key_secret")
         self.client_public, self.client_secret = zmq.auth.load_certificate(self.folder / "client.key_secret")
-        self._auth = ThreadAuthenticator(context)
-        self._auth.start()
-        self._auth.configure_curve(domain="*", location=str(self.folder / "clients"))
 
     def server(self, sock: zmq.Socket) -> None:
-        if self.folder is not None:
-            sock.curve_secretkey, sock.curve_publickey, sock.curve_server = self.server_secret, self.server_public, True
+        if self.folder is None:
+            return
+        if self._auth is None and id(self.context) not in self._authenticators:
+            from zmq.auth.thread import ThreadAuthenticator
+
+            self._auth = ThreadAuthenticator(self.context)
+            self._auth.start()
+            self._auth.configure_curve(domain="*", location=str(self.folder / "clients"))
+            self._authenticators[id(self.context)] = self._auth
+        sock.curve_secretkey, sock.curve_publickey, sock.curve_server = self.server_secret, self.server_public, True
 
     def client(self, sock: zmq.Socket) -> None:
         if self.folder is not None:
@@ -163,6 +174,7 @@ class Security:
     def close(self) -> None:
         if self._auth is not None:
             self._auth.stop()
+            self._authenticators.pop(id(self.context), None)
             self._auth = None
 
 
