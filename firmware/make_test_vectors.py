@@ -68,8 +68,19 @@ def scenarios() -> dict[str, list[dict]]:
     mirrored = Calibration({n: JointCalibration(8 - i, 500.0 + i, -1 if i % 3 == 0 else 1) for i, n in enumerate(JOINT_NAMES)})
     config = host.frame(L.CONFIG, config_from_calibration(mirrored, telemetry_hz=50).pack())
     bad_config = host.frame(L.CONFIG, L.BoardConfig((1,) * 8, (0,) * 8, (1023,) * 8).pack())
+    set_id = host.frame(L.SET_ID, bytes([1, 20]))
+    set_id_taken = host.frame(L.SET_ID, bytes([2, 3]))
+    set_id_back = host.frame(L.SET_ID, bytes([20, 1]))
+    set_id_under_torque = host.frame(L.SET_ID, bytes([4, 30]))
     ms = 1000
     return {
+        "set_id": [
+            {"t_us": 0, "begin": True},
+            {"t_us": 10 * ms, "rx": (set_id + set_id_taken).hex()},
+            {"t_us": 20 * ms},
+            {"t_us": 30 * ms, "rx": set_id_back.hex()},
+            {"t_us": 40 * ms, "rx": (torque_on + set_id_under_torque).hex()},
+        ],
         "handshake_setpoints_clamping": [
             {"t_us": 1 * ms, "begin": True},
             {"t_us": 2 * ms, "rx": hello.hex()},

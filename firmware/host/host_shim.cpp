@@ -19,16 +19,25 @@ void host_servos_reset() {
   }
 }
 
+// The servo whose ID register is `id` (slot k holds the servo that had ID k at reset).
+static HostServo* find(uint8_t id) {
+  for (int k = 1; k <= 8; ++k)
+    if (host_servos[k].table[3] == id && host_servos[k].answering) return &host_servos[k];
+  return nullptr;
+}
+
 int32_t Dynamixel2Arduino::read(uint8_t id, uint16_t addr, uint16_t n, uint8_t* buf, uint16_t cap, uint32_t) {
-  if (id < 1 || id > 8 || !host_servos[id].answering || addr + n > 50 || n > cap) return 0;
-  memcpy(buf, host_servos[id].table + addr, n);
-  last_error_ = host_servos[id].table[43] > host_servos[id].table[11] ? 0x04 : 0;
+  HostServo* s = find(id);
+  if (!s || addr + n > 50 || n > cap) return 0;
+  memcpy(buf, s->table + addr, n);
+  last_error_ = s->table[43] > s->table[11] ? 0x04 : 0;
   return n;
 }
 
 bool Dynamixel2Arduino::write(uint8_t id, uint16_t addr, const uint8_t* data, uint16_t n, uint32_t) {
-  if (id < 1 || id > 8 || !host_servos[id].answering || addr + n > 50) return false;
-  memcpy(host_servos[id].table + addr, data, n);
+  HostServo* s = find(id);
+  if (!s || addr + n > 50) return false;
+  memcpy(s->table + addr, data, n);
   return true;
 }
 
@@ -36,8 +45,8 @@ bool Dynamixel2Arduino::txInstPacket(uint8_t id, uint8_t inst, uint8_t* p, uint1
   if (id != 0xFE || inst != 0x83 || len < 2) return false;
   uint8_t addr = p[0], size = p[1];
   for (uint16_t k = 2; k + size < len + 1; k += size + 1) {
-    uint8_t sid = p[k];
-    if (sid >= 1 && sid <= 8 && host_servos[sid].answering) memcpy(host_servos[sid].table + addr, p + k + 1, size);
+    HostServo* s = find(p[k]);
+    if (s) memcpy(s->table + addr, p + k + 1, size);
   }
   sync_writes++;
   return true;

@@ -15,6 +15,7 @@ The virtual board runs this on a pseudo-terminal; the OpenCM9.04 runs the C++. B
   servos, is flagged in telemetry and refuses TORQUE-on until it has cooled 5 deg C.
 - **Lost servo**: a servo that does not answer is flagged at once, and reported with an
   EVENT after 3 missed reads in a row (and again when it is back).
+- **Set ID** (assembly): only with torque off, only to a free ID, only from a servo that answers.
 - **Telemetry** every 1/telemetry_hz s: raw registers of every servo, flags, link counters.
 """
 
@@ -153,8 +154,20 @@ class BoardCore:
             else:
                 self._torque_off()
             self._ack(f, L.ACK_OK)
+        elif f.msg_type == L.SET_ID and n == 2:
+            old, new = f.payload
+            if old > 252 or new > 252:
+                self._ack(f, L.ACK_BAD_PAYLOAD)
+            elif self.torque_on or self._answers(new) or not self._answers(old):
+                self._ack(f, L.ACK_REFUSED)  # under torque, ID taken, or no such servo
+            else:
+                self.bus.write(old, ax12.register("id").address, bytes([new]))
+                self._ack(f, L.ACK_OK if self._answers(new) else L.ACK_REFUSED)
         else:
             self.rejected += 1
+
+    def _answers(self, servo_id: int) -> bool:
+        return self.bus.read(servo_id, 0, 2) is not None  # the model number: a ping that any servo answers
 
     # -- the cycle ------------------------------------------------------------------------
     def tick(self, now_us: int) -> None:

@@ -26,8 +26,9 @@ def configure(parser: argparse.ArgumentParser):
     p.add_argument("--out", default="realant_calibration.yaml", help="where to write it")
     p.add_argument("--baud", type=int, default=1_000_000)
 
-    p = sub.add_parser("set-id", help="give a servo a new ID, over the direct servo bus (U2D2 / USB2Dynamixel)")
+    p = sub.add_parser("set-id", help="give a servo a new ID, through the board or the direct servo bus (U2D2)")
     p.add_argument("--port", required=True)
+    p.add_argument("--direct", action="store_true", help="the port is a U2D2 / USB2Dynamixel on the servo bus")
     p.add_argument("--from", dest="old", type=int, required=True, help="its ID now (factory: 1)")
     p.add_argument("--to", dest="new", type=int, required=True)
 
@@ -93,10 +94,16 @@ def _calibrate(args) -> int:
 
 
 def _set_id(args) -> int:
-    from realant_edu.hardware.servo_bus import ServoBusPort
+    if args.direct:
+        from realant_edu.hardware.servo_bus import ServoBusPort
 
-    with ServoBusPort(args.port) as bus:
-        bus.set_id(args.old, args.new)
+        with ServoBusPort(args.port) as bus:
+            bus.set_id(args.old, args.new)
+    else:
+        from realant_edu.hardware.driver import Board
+
+        with Board(args.port) as board:
+            board.set_servo_id(args.old, args.new)
     print(f"servo {args.old} is now ID {args.new}")
     return 0
 

@@ -335,6 +335,15 @@ class Board:
         """Torque on (the servos first hold where they are) or off. Raises BoardError if refused."""
         self._command(L.TORQUE, bytes([1 if on else 0]), "turn torque " + ("on" if on else "off"))
 
+    def set_servo_id(self, old: int, new: int) -> None:
+        """Give the servo with ID ``old`` the ID ``new``, through the board (assembly: one servo
+        on the bus at a time). Torque must be off; the board refuses a taken or absent ID."""
+        for value in (old, new):
+            if not 0 <= int(value) <= 252:
+                raise ValueError(f"servo ID {value} is outside 0..252")
+        self._command(L.SET_ID, bytes([int(old), int(new)]),
+                      f"change servo ID {old} to {new} (is torque off, does {old} answer, is {new} free?)")
+
     def set_targets(self, joint_targets: np.ndarray) -> int:
         """Send joint set-points (8,) rad; the board clamps them to the safe range. Returns the
         frame's sequence number (telemetry's ``last_setpoint_seq`` echoes it once applied)."""

@@ -37,13 +37,14 @@ CONFIG = 0x02  # see CONFIG_FORMAT
 SETPOINT = 0x03  # <8H: goal position units, servo slot order
 TORQUE = 0x04  # <B: 1 on, 0 off
 PING = 0x05  # <I: host token
+SET_ID = 0x06  # <BB: servo ID now, new ID (torque off only; for assembly)
 HELLO_REPLY = 0x81  # see HELLO_REPLY_FORMAT
 TELEMETRY = 0x82  # see TELEMETRY_HEAD + NUM_SERVOS * TELEMETRY_SERVO
 ACK = 0x83  # <BBB: acknowledged type, its seq, result
 EVENT = 0x84  # <BBH: event code, servo slot (255: none), value
 PONG = 0x85  # <II: host token, board time (us)
 
-TYPE_NAMES = {HELLO: "HELLO", CONFIG: "CONFIG", SETPOINT: "SETPOINT", TORQUE: "TORQUE", PING: "PING",
+TYPE_NAMES = {HELLO: "HELLO", CONFIG: "CONFIG", SETPOINT: "SETPOINT", TORQUE: "TORQUE", PING: "PING", SET_ID: "SET_ID",
               HELLO_REPLY: "HELLO_REPLY", TELEMETRY: "TELEMETRY", ACK: "ACK", EVENT: "EVENT", PONG: "PONG"}
 
 HELLO_FORMAT = "<I"
@@ -51,6 +52,7 @@ HELLO_REPLY_FORMAT = "<4sBBBBBII"  # magic, protocol, fw major, fw minor, servos
 CONFIG_FORMAT = "<" + "BHH" * NUM_SERVOS + "BHHBH"  # (id, min, max) x 8, temp limit C, hold ms, relax ms, Hz, torque limit
 SETPOINT_FORMAT = f"<{NUM_SERVOS}H"
 TORQUE_FORMAT = "<B"
+SET_ID_FORMAT = "<BB"
 PING_FORMAT = "<I"
 PONG_FORMAT = "<II"
 ACK_FORMAT = "<BBB"

@@ -116,6 +116,12 @@ def test_vectors_cover_what_the_issue_asks():
     assert "overheat cutoff" in events and "servo lost" in events and "servo back" in events
     acks = [f.payload for f in hot if f.msg_type == L.ACK]
     assert acks[1][2] == L.ACK_REFUSED  # torque refused while hot
+    ids = frames(VECTORS["scenarios"]["set_id"]["sent"])
+    acks = [(f.payload[0], f.payload[2]) for f in ids if f.msg_type == L.ACK]
+    assert acks == [(L.SET_ID, L.ACK_OK), (L.SET_ID, L.ACK_REFUSED), (L.SET_ID, L.ACK_OK), (L.TORQUE, L.ACK_OK),
+                    (L.SET_ID, L.ACK_REFUSED)]  # ok; ID taken; ok; torque on; refused under torque
+    tel = [L.TelemetryFrame.unpack(f.payload) for f in ids if f.msg_type == L.TELEMETRY]
+    assert tel[1].servos[0].flags & L.SERVO_NO_ANSWER  # ID 1 became 20: slot 0 no longer answers
     first = frames(VECTORS["scenarios"]["handshake_setpoints_clamping"]["sent"])
     tel = [L.TelemetryFrame.unpack(f.payload) for f in first if f.msg_type == L.TELEMETRY]
     assert tel[1].servos[0].flags & L.SERVO_CLAMPED and tel[1].servos[0].position == 512  # 1000 asked, clamped

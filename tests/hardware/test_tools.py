@@ -89,6 +89,21 @@ def test_set_id_and_scan_over_the_direct_bus(vbus):
             bus.set_id(1, 21)
 
 
+def test_set_id_through_the_board(vboard, capsys):
+    from realant_edu.cli import main
+    from realant_edu.hardware.driver import BoardError
+
+    assert main(["board", "set-id", "--port", vboard.port, "--from", "4", "--to", "12"]) == 0
+    assert "servo 4 is now ID 12" in capsys.readouterr().out
+    assert 12 in vboard.robot.bus.servos and 4 not in vboard.robot.bus.servos
+    with Board(vboard.port) as board:
+        with pytest.raises(BoardError, match="refused to change servo ID 12 to 1"):
+            board.set_servo_id(12, 1)  # 1 is taken
+        board.torque(True)
+        with pytest.raises(BoardError, match="refused"):
+            board.set_servo_id(12, 4)  # not under torque
+
+
 def test_cli_lists_ports_and_runs_the_virtual_board(capsys):
     from realant_edu.cli import main
 

@@ -146,9 +146,24 @@ void BoardCore::on_frame(const Frame& f, uint32_t now_us) {
       torque_off();
     }
     ack(f, ACK_OK);
+  } else if (f.type == SET_ID && n == 2) {
+    uint8_t old_id = f.payload[0], new_id = f.payload[1];
+    if (old_id > 252 || new_id > 252) {
+      ack(f, ACK_BAD_PAYLOAD);
+    } else if (torque_on || answers(new_id) || !answers(old_id)) {
+      ack(f, ACK_REFUSED);  // under torque, ID taken, or no such servo
+    } else {
+      bus_.write(old_id, ADDR_ID, &new_id, 1);
+      ack(f, answers(new_id) ? ACK_OK : ACK_REFUSED);
+    }
   } else {
     rejected++;
   }
+}
+
+bool BoardCore::answers(uint8_t id) {
+  uint8_t model[2], err = 0;
+  return bus_.read(id, 0, 2, model, &err);  // the model number: a ping that any servo answers
 }
 
 void BoardCore::tick(uint32_t now_us) {

@@ -12,7 +12,7 @@ const uint8_t MISSES_BEFORE_LOST = 3;
 const uint8_t COOL_DOWN_C = 5;
 
 // AX-12A control table addresses (realant_edu/robot.py and realant_edu/hardware/ax12.py).
-const uint8_t ADDR_CW_ANGLE_LIMIT = 6, ADDR_TORQUE_ENABLE = 24, ADDR_GOAL_POSITION = 30;
+const uint8_t ADDR_ID = 3, ADDR_CW_ANGLE_LIMIT = 6, ADDR_TORQUE_ENABLE = 24, ADDR_GOAL_POSITION = 30;
 const uint8_t ADDR_TORQUE_LIMIT = 34, ADDR_PRESENT_POSITION = 36, STATE_LENGTH = 8;
 
 // What the core needs from the servo bus (Dynamixel2Arduino on the board, a fake on the host).
@@ -61,6 +61,7 @@ class BoardCore {
   void on_frame(const Frame& f, uint32_t now_us);
   void cycle(uint32_t now_us);
   void torque_off();
+  bool answers(uint8_t id);
   void hold_present();
   void write_goals();
   void out(uint8_t type, const uint8_t* payload, size_t n);

@@ -13,7 +13,7 @@ const size_t MAX_FRAME = HEADER_SIZE + MAX_PAYLOAD + CRC_SIZE;
 const int NUM_SERVOS = 8;
 
 enum MsgType : uint8_t {
-  HELLO = 0x01, CONFIG = 0x02, SETPOINT = 0x03, TORQUE = 0x04, PING = 0x05,
+  HELLO = 0x01, CONFIG = 0x02, SETPOINT = 0x03, TORQUE = 0x04, PING = 0x05, SET_ID = 0x06,
   HELLO_REPLY = 0x81, TELEMETRY = 0x82, ACK = 0x83, EVENT = 0x84, PONG = 0x85,
 };
 enum AckResult : uint8_t { ACK_OK = 0, ACK_BAD_PAYLOAD = 1, ACK_REFUSED = 2 };
