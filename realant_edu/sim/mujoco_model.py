@@ -143,7 +143,7 @@ def build_mjcf(friction: float = DEFAULT_FLOOR_FRICTION, servo: ServoModel = Ser
         '  <visual><global offwidth="1280" offheight="720"/></visual>',
         "  <default>",
         f'    <geom friction="{friction:.9g} 0.005 0.0001" rgba="0.85 0.85 0.88 1"/>',
-        f'    <joint damping="{servo.back_emf_damping:.9g}"/>',
+        f'    <joint damping="{servo.back_emf_damping:.9g}" armature="{servo.armature:.9g}"/>',
         "  </default>",
         "  <asset>",
         '    <texture name="grid" type="2d" builtin="checker" rgb1="0.2 0.3 0.4" rgb2="0.1 0.15 0.2" '

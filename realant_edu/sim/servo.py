@@ -11,7 +11,9 @@ same two limits:
   ``back_emf_damping = torque_limit / speed_cap``: saturated, the servo runs at exactly the
   cap; below saturation it is the cascade's linear law. All damping is implicit, so a 15 g
   leg is stable at 5 ms. (An implicit *velocity* actuator is not: MuJoCo drops the implicit
-  term of a clamped actuator, and a saturated light leg then chatters at 70 rad/s.)
+  term of a clamped actuator, and a saturated light leg then chatters at 70 rad/s.) The
+  gearbox's reflected rotor inertia (``armature``) is on every joint: without it a 15 g leg
+  slams the floor hard enough to bounce the whole robot in MuJoCo's soft contacts.
 - PyBullet: its velocity motor, fed the capped speed command of :meth:`velocity_command`
   at every substep, with the torque limit as its maximum force.
 """
@@ -37,9 +39,12 @@ class ServoModel:
     """Speed asked per radian of position error, 1/s (sets how stiffly it holds)."""
     velocity_gain: float = 0.5
     """Torque per rad/s of speed error, N*m*s/rad (before saturation)."""
+    armature: float = 0.001
+    """Rotor inertia seen through the 254:1 gearbox, kg*m^2 (an estimate of the order identified
+    for larger Dynamixels; to be measured). MuJoCo only: PyBullet has no joint armature."""
 
     def __post_init__(self) -> None:
-        for name in ("torque_limit", "speed_cap", "position_gain", "velocity_gain"):
+        for name in ("torque_limit", "speed_cap", "position_gain", "velocity_gain", "armature"):
             value = getattr(self, name)
             if not np.isfinite(value) or value <= 0:
                 raise ValueError(f"ServoModel.{name} must be a positive number, got {value!r}")
