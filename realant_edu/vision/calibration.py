@@ -173,8 +173,6 @@ def _gray(image: np.ndarray) -> np.ndarray:
 
 def find_charuco_points(image: np.ndarray, board: CharucoSpec = CHARUCO_BOARD) -> tuple[np.ndarray, np.ndarray] | None:
     """Object and image points of the ChArUco corners seen in an image, or None (fewer than 6)."""
-    import cv2
-
     detector = _charuco_detector(board)
     corners, ids, _, _ = detector.detectBoard(_gray(image))
     if ids is None or len(ids) < 6:

@@ -14,7 +14,7 @@ tracker) and by students without a camera (`realant track --synthetic`).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -142,7 +142,6 @@ class SyntheticCamera:
         tile = self.rng.normal(0.0, 1.0, (self.height + pad, self.width + pad)).astype(np.float32)
         self._noise_unit = tile
         self._noise_cache: tuple[float, np.ndarray] | None = None
-        self._falloff = None
         self._cv2 = cv2
 
     # -- geometry ---------------------------------------------------------------------
@@ -258,10 +257,6 @@ class SyntheticCamera:
             dy, dx = self.rng.integers(0, tile.shape[0] - self.height), self.rng.integers(0, tile.shape[1] - self.width)
             img = cv2.add(img, tile[dy : dy + self.height, dx : dx + self.width], dtype=cv2.CV_8U)
         return img
-
-    def with_effects(self, **changes) -> Effects:
-        """This camera's effects with some fields changed (a convenience for experiments)."""
-        return replace(self.effects, **changes)
 
 
 def _line_kernel(length: float, angle_deg: float) -> np.ndarray:

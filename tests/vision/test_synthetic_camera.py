@@ -8,7 +8,6 @@ import pytest
 from realant_edu.robot import standing_joint_angles
 from realant_edu.vision.scene import CameraPlacement, rotation_angle
 from realant_edu.vision.synthetic import Effects, SyntheticCamera
-from realant_edu.vision.tracker import PoseTracker, TrackerConfig
 
 from .scenes import BOARD
 
