@@ -34,6 +34,9 @@ def list_ports() -> list[PortInfo]:
     for dev in sorted(glob.glob("/dev/rfcomm*")):
         out.append(PortInfo(dev, "Bluetooth serial (rfcomm)", "perhaps the HC-06 of a wireless RealAnt (115200 baud)"))
     out.sort(key=lambda p: (not p.guess, p.device))
+    from realant_edu.hardware.virtual_board import virtual_ports
+
+    out += [PortInfo(port, "pseudo-terminal", kind) for port, kind in virtual_ports()]
     return out
 
 

@@ -144,6 +144,43 @@ _PRESENT = ax12.STATE_ADDRESS  # present position, speed, load, voltage, tempera
 _MOVING = ax12.register("moving").address
 
 
+def _registry() -> "Path":
+    import tempfile
+    from pathlib import Path
+
+    return Path(tempfile.gettempdir()) / f"realant-virtual-ports-{os.getuid()}"
+
+
+def register_virtual_port(port: str, kind: str):
+    """Leave a note (JSON) so that ``realant board --list`` can show this virtual port."""
+    import json
+
+    folder = _registry()
+    folder.mkdir(exist_ok=True)
+    note = folder / f"{os.getpid()}-{os.path.basename(port)}.json"
+    note.write_text(json.dumps({"port": port, "kind": kind, "pid": os.getpid()}))
+    return note
+
+
+def virtual_ports() -> list[tuple[str, str]]:
+    """(port, kind) of the virtual boards and buses running now on this machine, for this user."""
+    import json
+
+    found = []
+    folder = _registry()
+    for note in sorted(folder.glob("*.json")) if folder.exists() else []:
+        try:
+            info = json.loads(note.read_text())
+            os.kill(int(info["pid"]), 0)  # raises if that process is gone
+            if os.path.exists(info["port"]):
+                found.append((info["port"], info["kind"]))
+                continue
+        except (OSError, ValueError, KeyError):
+            pass
+        note.unlink(missing_ok=True)  # stale
+    return found
+
+
 class _PtyRunner:
     """A pty and a thread that serves it in real time alongside a VirtualRobot."""
 
@@ -159,9 +196,10 @@ class _PtyRunner:
         self._t0 = time.monotonic() - self.robot.time
 
     def start(self) -> str:
-        """Start serving; returns the port name (e.g. /dev/pts/5)."""
+        """Start serving; returns the port name (e.g. /dev/pts/5). ``realant board --list`` shows it."""
         self._thread = threading.Thread(target=self._run, name=f"{type(self).__name__}({self.port})", daemon=True)
         self._thread.start()
+        self._note = register_virtual_port(self.port, self.kind)
         return self.port
 
     def now(self) -> float:
@@ -210,6 +248,8 @@ class _PtyRunner:
         self._stop.set()
         if self._thread is not None:
             self._thread.join(2.0)
+        if getattr(self, "_note", None) is not None:
+            self._note.unlink(missing_ok=True)
         for fd in (self._master, self._slave):
             try:
                 os.close(fd)
@@ -232,6 +272,8 @@ class VirtualBoard(_PtyRunner):
     :class:`VirtualRobot` from the keyword arguments, or pass ``robot=``. Use as a context
     manager, or ``start()`` (returns the port) and ``stop()``.
     """
+
+    kind = "virtual RealAnt board"
 
     def __init__(self, robot: VirtualRobot | None = None, **robot_kwargs) -> None:
         super().__init__(robot, robot_kwargs)
@@ -271,6 +313,8 @@ class VirtualBoard(_PtyRunner):
 
 class VirtualServoBus(_PtyRunner):
     """The eight emulated AX-12As on a pty, raw Protocol 1.0 (what a U2D2 adapter gives)."""
+
+    kind = "virtual servo bus (Protocol 1.0, AX-12A)"
 
     def __init__(self, robot: VirtualRobot | None = None, **robot_kwargs) -> None:
         super().__init__(robot, robot_kwargs)

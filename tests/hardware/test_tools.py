@@ -104,12 +104,20 @@ def test_set_id_through_the_board(vboard, capsys):
             board.set_servo_id(12, 4)  # not under torque
 
 
-def test_cli_lists_ports_and_runs_the_virtual_board(capsys):
+def test_cli_lists_ports_with_what_they_are(vboard, capsys):
     from realant_edu.cli import main
 
-    assert main(["board", "--list"]) in (0, 1)
+    assert main(["board", "--list"]) == 0
     out = capsys.readouterr().out
-    assert out.strip()  # a port per line, or the advice to plug in or run a virtual board
+    assert f"{vboard.port}" in out and "virtual RealAnt board" in out
+    vboard.stop()
+    main(["board", "--list"])
+    assert vboard.port not in capsys.readouterr().out
+
+
+def test_cli_runs_the_virtual_board(capsys):
+    from realant_edu.cli import main
+
     assert main(["board", "virtual", "--seconds", "0.3"]) == 0
     assert "virtual RealAnt board on /dev/" in capsys.readouterr().out
     assert main(["board", "monitor", "--port", "/dev/does-not-exist"]) == 1
