@@ -1,4 +1,4 @@
-"""`realant board ...`: list ports, run the virtual board, calibrate, set servo IDs, monitor."""
+"""`realant board ...`: list ports, run the virtual board or a bus bridge, calibrate, set servo IDs, monitor."""
 
 from __future__ import annotations
 
@@ -20,6 +20,10 @@ def configure(parser: argparse.ArgumentParser):
     p.add_argument("--mounting", help="calibration YAML saying how this virtual robot's servos are mounted")
     p.add_argument("--hold", action="store_true", help="hold the torso in the air")
     p.add_argument("--seconds", type=float, default=None, help="stop after this long (default: run until Ctrl-C)")
+
+    p = sub.add_parser("bridge", help="direct servo-bus wiring (U2D2): run the board's rules on the PC, on a pty")
+    p.add_argument("--bus", required=True, help="the U2D2 / USB2Dynamixel port")
+    p.add_argument("--seconds", type=float, default=None, help="stop after this long (default: until Ctrl-C)")
 
     p = sub.add_parser("calibrate", help="find each joint's servo, zero and direction; write the calibration YAML")
     p.add_argument("--port", required=True)
@@ -73,6 +77,20 @@ def _virtual(args) -> int:
             if args.bus else "RealAnt board"
         print(f"virtual {what} on {v.port}", flush=True)
         print("connect with e.g. `realant board monitor --port " + v.port + "`; Ctrl-C stops it", flush=True)
+        end = time.monotonic() + args.seconds if args.seconds else None
+        try:
+            while end is None or time.monotonic() < end:
+                time.sleep(0.1)
+        except KeyboardInterrupt:
+            pass
+    return 0
+
+
+def _bridge(args) -> int:
+    from realant_edu.hardware.bridge import BusBridge
+
+    with BusBridge(args.bus) as bridge:
+        print(f"board rules for the servo bus on {args.bus}, host link on {bridge.port}", flush=True)
         end = time.monotonic() + args.seconds if args.seconds else None
         try:
             while end is None or time.monotonic() < end:
@@ -151,6 +169,8 @@ def run(args) -> int:
             return _list(getattr(args, "probe", False))
         if action == "virtual":
             return _virtual(args)
+        if action == "bridge":
+            return _bridge(args)
         if action == "calibrate":
             return _calibrate(args)
         if action == "set-id":
@@ -162,6 +182,6 @@ def run(args) -> int:
     except (BoardError, ServoBusError, CalibrationError, ValueError, RuntimeError) as e:
         print(f"realant board: {e}", file=sys.stderr)
         return 1
-    print("realant board: choose an action: list, virtual, calibrate, set-id, scan, monitor (see --help)",
+    print("realant board: choose an action: list, virtual, bridge, calibrate, set-id, scan, monitor (see --help)",
           file=sys.stderr)
     return 2

@@ -61,7 +61,7 @@ TELEMETRY_HEAD = "<IBBHHHH"  # board us, board flags, last set-point seq, rx ok,
 TELEMETRY_SERVO = "<HHHBBBB"  # position, speed, load (raw registers), voltage, temperature, dxl error, servo flags
 TELEMETRY_SIZE = struct.calcsize(TELEMETRY_HEAD) + NUM_SERVOS * struct.calcsize(TELEMETRY_SERVO)
 
-BOARD_KINDS = {0: "OpenCM9.04", 1: "virtual board"}
+BOARD_KINDS = {0: "OpenCM9.04", 1: "virtual board", 2: "PC bridge to a servo bus"}
 
 # ACK results
 ACK_OK, ACK_BAD_PAYLOAD, ACK_REFUSED = 0, 1, 2

@@ -97,3 +97,22 @@ class ServoBusPort:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+class PortServoBus:
+    """The board core's :class:`~realant_edu.hardware.board_core.ServoBus` over a ServoBusPort."""
+
+    def __init__(self, port: ServoBusPort) -> None:
+        self.port = port
+
+    def read(self, servo_id: int, address: int, length: int) -> tuple[bytes, int] | None:
+        reply = self.port.transact(p.read(servo_id, address, length), retries=0)
+        if reply is None or reply.servo_id != servo_id or len(reply.params) != length:
+            return None
+        return reply.params, reply.code
+
+    def write(self, servo_id: int, address: int, data: bytes) -> bool:
+        return self.port.transact(p.write(servo_id, address, data)) is not None
+
+    def sync_write(self, address: int, size: int, ids, values) -> None:
+        self.port.transact(p.sync_write(address, size, dict(zip(ids, values))), expect_reply=False)

@@ -143,3 +143,23 @@ def test_virtual_backend_stands_up_through_the_driver_at_20_hz():
         backend.close()
     time.sleep(0.05)
     assert not [t for t in threading.enumerate() if t.name.startswith(("realant-board", "VirtualBoard"))]
+
+
+def test_direct_bus_wiring_runs_the_same_rules_through_a_bridge(vbus):
+    """U2D2 wiring: the board core runs on the PC; the driver cannot tell the difference."""
+    from realant_edu.hardware.bridge import BusBridge
+
+    with BusBridge(vbus.port, timeout=0.05) as bridge, Board(bridge.port, MOUNTING, telemetry_hz=50) as board:
+        assert board.info.kind == "PC bridge to a servo bus"
+        board.torque(True)
+        q = np.zeros(8)
+        q[robot.joint_index("br_hip")] = 0.3
+        sim = vbus.robot.sim
+        end = time.monotonic() + 5
+        while abs(sim.data.qpos[sim.joint_qpos_adr[4]] - 0.3) > 0.02:
+            assert time.monotonic() < end, "br_hip did not reach its set-point through the bridge"
+            board.set_targets(q)
+            time.sleep(0.05)
+        t = board.wait_telemetry(2.0)
+        assert t.joint_pos[4] == pytest.approx(0.3, abs=0.02)
+    assert all(s.get("torque_enable") == 0 for s in vbus.robot.servos)  # left safe
