@@ -1,1 +1,16 @@
-"""hardware"""
+"""The robot's nervous system: servo protocol, board firmware link, driver, virtual board.
+
+Public API (import the modules; nothing here pulls in pyserial or MuJoCo):
+
+- :mod:`.protocol`, :mod:`.ax12`: Dynamixel Protocol 1.0 packets and the AX-12A control table.
+- :mod:`.link`: the host-link protocol (frames, CRC-16, messages) shared with ``firmware/``.
+- :mod:`.board_core`: the firmware's rules in Python (the virtual board runs them).
+- :mod:`.driver`: ``Board(port, calibration)`` -> ``torque()``, ``set_targets(q)``,
+  ``latest()`` / ``wait_telemetry()`` -> ``Telemetry``; a context manager that leaves torque off.
+- :mod:`.virtual_board`: ``VirtualBoard(...)`` (the firmware on a pty, MuJoCo body),
+  ``VirtualServoBus(...)`` (raw Protocol 1.0 on a pty), ``VirtualRobot``.
+- :mod:`.virtual_backend`: ``VirtualBackend(**kwargs)``, the env's ``backend="virtual"``.
+- :mod:`.bridge`: ``BusBridge(bus_port)``, the board's rules on the PC for U2D2 wiring.
+- :mod:`.servo_bus`: ``ServoBusPort``: ping, scan, read, write, set_id on a direct bus.
+- :mod:`.calibrate`, :mod:`.ports`, :mod:`.cli`: ``realant board ...``.
+"""

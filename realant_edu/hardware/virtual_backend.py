@@ -74,7 +74,7 @@ class VirtualBackend(Backend):
         self.driver.wait_telemetry()
         self._t_reset = time.monotonic()
         self._next = self._t_reset + robot.CONTROL_DT
-        return self._measure()
+        return self._measure(fresh=True)
 
     def step(self, joint_targets: np.ndarray) -> Measurement:
         """Send the set-points, wait out the control period (50 ms), and measure."""
@@ -86,8 +86,8 @@ class VirtualBackend(Backend):
             self._next = max(self._next + robot.CONTROL_DT, time.monotonic())
         return self._measure()
 
-    def _measure(self) -> Measurement:
-        t = self.driver.wait_telemetry()
+    def _measure(self, fresh: bool = False) -> Measurement:
+        t = self.driver.wait_telemetry() if fresh else self.driver.latest()  # latest: at most 1/telemetry_hz old
         with self.robot.lock:
             sim = self.robot.sim.measure()
         return Measurement(
