@@ -61,6 +61,8 @@ class TrackerConfig:
     frames give 0.02-0.1 px; motion blur that bends the corners gives 0.5 px and poses
     several degrees off. A real camera with a poor calibration may need more (watch the
     value in `realant track`'s messages)"""
+    max_floor_reprojection_px: float = 1.0
+    """the same for the floor board, whose many markers average their errors out (px)"""
     max_edge_width_px: float = 1.45
     """markers whose blurriest side is wider than this (gradient spread, px; 0.9-1.1 when
     sharp, 1.3 with 4 px of motion blur, 1.5-1.65 with 6 px) are not used: blurred corners give
@@ -161,7 +163,7 @@ class PoseTracker:
         result = TrackResult(missing, "", corners, ids, n_robot, n_floor, image=image, robot_edge_width_px=edge_width)
 
         if n_floor >= self.config.min_floor_markers:
-            pose = self._solve(self._floor_cv, corners, ids)
+            pose = self._solve(self._floor_cv, corners, ids, max_px=self.config.max_floor_reprojection_px)
             if pose is not None:
                 R, tvec, err, _ = pose
                 self._floor_pose = (R, tvec)
@@ -177,7 +179,7 @@ class PoseTracker:
             result.reason = f"robot tag not found ({n_robot} of {len(self._robot_ids)} markers" + (
                 f"; {dropped} markers too blurred or too dim)" if dropped else ")")
             return result
-        pose = self._solve(self._robot_cv, corners, ids, up_in_camera=R_cf[:, 2])
+        pose = self._solve(self._robot_cv, corners, ids, self.config.max_reprojection_px, up_in_camera=R_cf[:, 2])
         if pose is None:
             result.reason = "robot tag pose does not fit its corners"
             return result
@@ -194,7 +196,7 @@ class PoseTracker:
         """The pose sample of one frame (see :meth:`track` for the details)."""
         return self.track(image, t).sample
 
-    def _solve(self, board, corners, ids, up_in_camera: np.ndarray | None = None):
+    def _solve(self, board, corners, ids, max_px: float, up_in_camera: np.ndarray | None = None):
         """(R, t, rms_px, n_points) of a board in the camera frame, or None if it does not fit."""
         import cv2
 
@@ -213,7 +215,7 @@ class PoseTracker:
                 # two nearly equal fits: pick the one standing upright on the floor
                 ups = [cv2.Rodrigues(r)[0][:, 2] @ up_in_camera for r in rvecs[:2]]
                 best = int(np.argmax(ups))
-        if errs[best] > self.config.max_reprojection_px:
+        if errs[best] > max_px:
             return None
         R = cv2.Rodrigues(rvecs[best])[0]
         return R, np.asarray(tvecs[best], dtype=np.float64).ravel(), float(errs[best]), len(obj)
