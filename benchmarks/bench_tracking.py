@@ -68,7 +68,7 @@ def main() -> None:
     rows.append(("synthetic camera render, BGR", *_rate(lambda pr: colour.render(pr[0], pr[1], q), poses)))
 
     detector = cv2.aruco.ArucoDetector(get_dictionary("DICT_4X4_50"), cv2.aruco.DetectorParameters())
-    rows.append(("ArucoDetector.detectMarkers only (no refinement)", *_rate(detector.detectMarkers, frames)))
+    rows.append(("baseline: ArucoDetector defaults (3 windows), detect only", *_rate(detector.detectMarkers, frames)))
     for mode in ("subpix", "edges"):
         tracker = PoseTracker(camera.calibration, TrackerConfig(board=board, corner_refinement=mode))
         rows.append((f"tracker: detect + {mode} corners + 2 board poses", *_rate(lambda f: tracker.track(f, 0.0), frames)))

@@ -7,11 +7,15 @@ Modules (heavy imports such as OpenCV happen inside functions, so importing this
 - :mod:`~realant_edu.vision.printing`: true-scale PDFs with a ruler (`realant tags`)
 - :mod:`~realant_edu.vision.calibration`: :class:`CameraCalibration`, calibration from views
 - :mod:`~realant_edu.vision.tracker`: :class:`PoseTracker` -> :class:`PoseSample`
-- :mod:`~realant_edu.vision.pipeline`: tracker + the estimator -> the observation's body part
+- :mod:`~realant_edu.vision.edges`: marker corners from lines fitted to the marker's sides
+- :mod:`~realant_edu.vision.scene`: board and camera placements, rigid transforms
+- :mod:`~realant_edu.vision.pipeline`: tracker + the estimator -> the observation's body part;
+  :class:`VirtualCamera` (synthetic camera + tracker) for the virtual robot
 - :mod:`~realant_edu.vision.synthetic`: :class:`SyntheticCamera` (pose -> 1280x720 image)
 - :mod:`~realant_edu.vision.capture`: frames from a camera, a video, a folder or the synthetic camera
 - :mod:`~realant_edu.vision.latency`: measured latency -> the env's ``latency_steps``
 - :mod:`~realant_edu.vision.pose_stream`: the pose process and its message format
+- :mod:`~realant_edu.vision.images`, :mod:`~realant_edu.vision.draw`: input checks, annotation
 
 See docs/tracking.md for the set-up, the message format and how to measure a webcam's latency.
 """
