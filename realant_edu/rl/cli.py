@@ -53,6 +53,12 @@ def run_train(args: argparse.Namespace) -> int:
         except (FileExistsError, ValueError) as err:
             raise SystemExit(str(err)) from None
     print(f"run folder: {run.path}")
+    import signal
+
+    def _stop(signum, frame):  # `kill` (SIGTERM) stops a run the way Ctrl-C does: saved, resumable
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, _stop)
     try:
         run.train(progress=not args.no_progress)
     except KeyboardInterrupt:
