@@ -73,7 +73,7 @@ class ServoBusPort:
         """IDs that answer a PING, with their model number (12 for an AX-12A)."""
         found = {}
         for i in ids:
-            if self.transact(p.ping(i), retries=0) is not None:
+            if self.transact(p.ping(i), retries=1) is not None:
                 found[i] = self.read(i, "model_number")
         return found
 
