@@ -48,6 +48,7 @@ def test_velocity_from_pixels_beats_the_plain_difference(joint_angles):
         last = result.sample.position
     rms_est = np.sqrt(np.mean((np.array(est) - true_v) ** 2))
     rms_plain = np.sqrt(np.mean((np.array(plain) - true_v_mid) ** 2))
+    print(f"velocity RMS error: differentiator {rms_est:.4f} m/s, plain difference {rms_plain:.4f} m/s")
     assert rms_est < 0.6 * rms_plain, (rms_est, rms_plain)
     assert rms_est < 0.05  # m/s
 
