@@ -34,7 +34,7 @@ def chromium_flags(user_data_dir: str) -> list[str]:
 
 
 def screenshot(url: str, out: str | Path, size: tuple[int, int] = (800, 600), settle_ms: int = 4000,
-               timeout: float = 60.0) -> Path:
+               timeout: float = 180.0) -> Path:
     """Open ``url`` (http://... or a local HTML file path) headless and save a PNG screenshot.
 
     ``settle_ms`` is Chromium's virtual-time budget: how long the page may load and draw.

@@ -24,7 +24,7 @@ import numpy as np
 
 from realant_edu.viz.episode import EpisodeLog, EpisodeRecorder, env_pose
 from realant_edu.viz.pose import RobotPose
-from realant_edu.viz.scene import apply_pose, build_scene, robot_transforms
+from realant_edu.viz.scene import apply_pose, build_scene, follow_transform, robot_transforms
 
 REPLY_TIMEOUT_MS = 2000  # the sender gives up on a server that does not answer within this
 
@@ -32,9 +32,9 @@ REPLY_TIMEOUT_MS = 2000  # the sender gives up on a server that does not answer 
 class _Sender(threading.Thread):
     """Sends the newest pose to meshcat's server, at most ``max_rate_hz`` times a second."""
 
-    def __init__(self, zmq_url: str, prefix: str, max_rate_hz: float) -> None:
+    def __init__(self, zmq_url: str, prefix: str, max_rate_hz: float, follow: bool) -> None:
         super().__init__(name="realant-meshcat-sender", daemon=True)
-        self.zmq_url, self.prefix = zmq_url, prefix
+        self.zmq_url, self.prefix, self.follow = zmq_url, prefix, follow
         self.min_period = 1.0 / max_rate_hz if max_rate_hz > 0 else 0.0
         self._lock = threading.Lock()
         self._wake = threading.Event()
@@ -87,9 +87,10 @@ class _Sender(threading.Thread):
                     self._idle.set()
                     continue
                 t_start = time.monotonic()
-                transforms = robot_transforms(pose, self.prefix)
-                for path, t in transforms.items():
-                    full = f"/meshcat/{path}"
+                transforms = {f"/meshcat/{path}": t for path, t in robot_transforms(pose, self.prefix).items()}
+                if self.follow:
+                    transforms["/meshcat"] = follow_transform(pose)
+                for full, t in transforms.items():
                     msg = {"type": "set_transform", "path": full, "matrix": t.T.reshape(-1).tolist()}
                     sock.send_multipart([b"", b"set_transform", full.encode(), msgpack.packb(msg)])
                 for _ in transforms:
@@ -114,12 +115,13 @@ class MeshcatViewer:
     """RealAnt in a meshcat viewer (its own server, loopback only, or a Visualizer you pass).
 
     ``show()`` (or the viewer as a cell's last line) puts it inline in a notebook; ``url`` opens
-    it in a browser on the same machine. ``publish(pose)`` updates it without blocking;
+    it in a browser on the same machine. With ``follow`` (default) the robot stays in the middle
+    of the view and the floor slides under it. ``publish(pose)`` updates it without blocking;
     ``set_pose(pose)`` updates it synchronously (about 4 ms: nine round trips to the server).
     """
 
     def __init__(self, vis: Any = None, prefix: str = "realant", board: bool = True,
-                 max_rate_hz: float = 30.0) -> None:
+                 max_rate_hz: float = 30.0, follow: bool = True) -> None:
         import meshcat
 
         self._server = None
@@ -135,6 +137,7 @@ class MeshcatViewer:
         self.vis = vis
         self.prefix = prefix
         self.max_rate_hz = max_rate_hz
+        self.follow = follow
         self._sender: _Sender | None = None
         build_scene(vis, prefix, board=board)
 
@@ -149,12 +152,12 @@ class MeshcatViewer:
 
     def set_pose(self, pose: RobotPose) -> None:
         """Draw ``pose`` now (waits for the server: use :meth:`publish` in a control loop)."""
-        apply_pose(self.vis, pose, self.prefix)
+        apply_pose(self.vis, pose, self.prefix, self.follow)
 
     def publish(self, pose: RobotPose) -> None:
         """Hand ``pose`` to the sender thread and return at once (newest pose wins)."""
         if self._sender is None:
-            self._sender = _Sender(self.zmq_url, self.prefix, self.max_rate_hz)
+            self._sender = _Sender(self.zmq_url, self.prefix, self.max_rate_hz, self.follow)
             self._sender.start()
         if self._sender.failed is None:
             self._sender.submit(pose)

@@ -16,7 +16,7 @@ import numpy as np
 from realant_edu import robot as R
 from realant_edu.viz.episode import EpisodeLog
 from realant_edu.viz.pose import RobotPose
-from realant_edu.viz.scene import build_robot, build_scene, robot_transforms
+from realant_edu.viz.scene import build_robot, build_scene, follow_transform, robot_transforms
 from realant_edu.viz.static import StaticScene
 
 
@@ -63,7 +63,7 @@ def episode_animation(log: EpisodeLog, prefix: str = "realant", targets_prefix: 
     """A meshcat Animation of the episode: the nine frames of the robot at each sample.
 
     ``targets_prefix`` also animates a second robot (drawn there) at the set-points;
-    ``follow`` moves the camera's pivot along with the robot (its x, y).
+    ``follow`` keeps the robot in the middle of the view (the floor slides under it).
     """
     from meshcat.animation import Animation
 
@@ -81,13 +81,11 @@ def episode_animation(log: EpisodeLog, prefix: str = "realant", targets_prefix: 
     anim = Animation(default_framerate=fps)
     for path, mats in per_path.items():
         anim.clips[_meshcat_path(path)] = _clip(times, np.array(mats), fps)
-    if follow:
+    if follow:  # slide the world under the fixed camera (see scene.follow_transform)
         from meshcat.path import Path as McPath
 
-        pivots = np.repeat(np.eye(4)[None], len(log), axis=0)
-        pivots[:, :2, 3] = log.position[:, :2]
-        pivots[:, 2, 3] = 0.03
-        anim.clips[McPath(("Cameras", "default"))] = _clip(times, pivots, fps)
+        world = np.array([follow_transform(log.pose(i)) for i in range(len(log))])
+        anim.clips[McPath(("meshcat",))] = _clip(times, world, fps)
     return anim
 
 

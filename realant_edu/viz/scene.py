@@ -182,7 +182,22 @@ def robot_transforms(pose: RobotPose, prefix: str = "realant") -> dict[str, np.n
     return {f"{prefix}/{FRAME_PATHS[name]}": t for name, t in local_transforms(pose).items()}
 
 
-def apply_pose(vis: Any, pose: RobotPose, prefix: str = "realant") -> None:
-    """Pose the robot drawn under ``prefix`` (synchronous: nine set_transform calls)."""
+def follow_transform(pose: RobotPose) -> np.ndarray:
+    """The transform of the whole scene (meshcat's root, ``/meshcat``) that keeps the robot
+    in the middle of the view: the world slides by minus the robot's x, y.
+
+    (meshcat's orbit controls always look at the world origin, so moving the camera would
+    not keep the robot in view; moving the world under a fixed camera does.)
+    """
+    t = np.eye(4)
+    t[:2, 3] = -pose.position[:2]
+    return t
+
+
+def apply_pose(vis: Any, pose: RobotPose, prefix: str = "realant", follow: bool = False) -> None:
+    """Pose the robot drawn under ``prefix`` (synchronous: nine set_transform calls, ten with
+    ``follow``, which slides the world so that the robot stays in the middle of the view)."""
     for path, t in robot_transforms(pose, prefix).items():
         vis[path].set_transform(t)
+    if follow:
+        vis["/meshcat"].set_transform(follow_transform(pose))

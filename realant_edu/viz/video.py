@@ -21,11 +21,19 @@ from realant_edu.viz.episode import EpisodeLog, record_rollout
 DEFAULT_SIZE = (640, 480)  # width, height in pixels
 
 
+def _headless_gl_default() -> None:
+    """Offscreen rendering needs no display: EGL unless the user chose (must precede `import mujoco`)."""
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
+
+
+_headless_gl_default()
+
+
 class ModelPoser:
     """Puts the MuJoCo RealAnt model in a logged pose (no physics: qpos and mj_forward)."""
 
     def __init__(self, model: Any = None) -> None:
-        os.environ.setdefault("MUJOCO_GL", "egl")
         import mujoco
 
         from realant_edu.sim.mujoco_model import build_mjcf

@@ -42,6 +42,7 @@ def test_newest_pose_wins_and_reaches_the_server(viewer):
     assert stats["sent"] + stats["dropped"] == 50 and stats["sent"] >= 1
     sent = _server_transforms(viewer)
     np.testing.assert_allclose(sent["/meshcat/realant/torso"][:3, 3], poses[-1].body_origin(), atol=1e-12)
+    np.testing.assert_allclose(sent["/meshcat"][:3, 3], [-0.49, 0, 0], atol=1e-12)  # the view follows the robot
     leg = sent["/meshcat/realant/torso/fr_hip/fr_leg"]
     np.testing.assert_allclose(np.arctan2(leg[0, 2], leg[0, 0]), 0.49, atol=1e-9)  # ankle angle of the last pose
 

@@ -31,6 +31,9 @@ def test_page_is_self_contained_and_animates_every_frame(scripted_log, tmp_path)
     # the torso's keyframes are the body origin's track
     torso = clips["/meshcat/realant/torso"]["tracks"][0]["keys"]
     np.testing.assert_allclose(torso[-1]["value"], scripted_log.pose(len(scripted_log) - 1).body_origin())
+    # following: the world slides by minus the robot's x, y, so the robot stays in the middle of the view
+    world = clips["/meshcat"]["tracks"][0]["keys"]
+    np.testing.assert_allclose(world[-1]["value"], [-scripted_log.position[-1, 0], -scripted_log.position[-1, 1], 0])
 
 
 def test_set_point_ghost_is_drawn_when_asked(scripted_log):
