@@ -101,6 +101,66 @@ def camera_frames(cap, clock: Callable[[], float] = time.monotonic) -> Iterator[
             yield t, frame
 
 
+class LatestFrames:
+    """Reads a camera on a background thread and hands out only the newest frame.
+
+    A tracker slower than the camera would otherwise read frames that waited in the
+    driver's queue (``CAP_PROP_BUFFERSIZE`` is ignored by several backends), adding their
+    age to the latency. Iterating yields ``(t, frame)`` for each new frame, skipping the
+    ones that were overwritten before they were taken (counted in :attr:`dropped`).
+    """
+
+    def __init__(self, cap, clock: Callable[[], float] = time.monotonic):
+        import threading
+
+        self._cap, self._clock = cap, clock
+        self._cond = threading.Condition()
+        self._latest: tuple[int, float, np.ndarray] | None = None
+        self._error: Exception | None = None
+        self._running = True
+        self._taken = -1  # index of the last frame handed out
+        self.dropped = 0
+        self._thread = threading.Thread(target=self._read, name="camera-reader", daemon=True)
+        self._thread.start()
+
+    def _read(self) -> None:
+        count = 0
+        try:
+            for t, frame in camera_frames(self._cap, self._clock):
+                with self._cond:
+                    if self._latest is not None and self._latest[0] != self._taken:
+                        self.dropped += 1  # the previous frame was never taken
+                    self._latest = (count, t, frame)
+                    self._cond.notify_all()
+                count += 1
+                if not self._running:
+                    return
+        except Exception as e:  # handed to the consumer, not lost in the thread
+            with self._cond:
+                self._error = e
+                self._cond.notify_all()
+
+    def __iter__(self) -> Iterator[tuple[float, np.ndarray]]:
+        while True:
+            with self._cond:
+                while self._running and self._error is None and (self._latest is None or self._latest[0] == self._taken):
+                    self._cond.wait(1.0)
+                if self._latest is not None and self._latest[0] != self._taken:
+                    self._taken, t, frame = self._latest
+                elif self._error is not None:
+                    raise self._error
+                else:
+                    return
+            yield t, frame
+
+    def close(self) -> None:
+        """Stop the reader thread (the caller releases the camera)."""
+        with self._cond:
+            self._running = False
+            self._cond.notify_all()
+        self._thread.join(2.0)
+
+
 def video_frames(path: str | Path) -> Iterator[tuple[float, np.ndarray]]:
     """Frames of a video file, stamped with their position in the video (s)."""
     import cv2

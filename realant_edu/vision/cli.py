@@ -131,7 +131,7 @@ def _track(args) -> int:
     from realant_edu.vision.scene import VIRTUAL_BOARD, BoardPlacement
     from realant_edu.vision.tracker import PoseTracker, TrackerConfig
 
-    cap = None
+    cap = reader = None
     if args.synthetic:
         from realant_edu.vision.synthetic import SyntheticCamera
 
@@ -147,7 +147,8 @@ def _track(args) -> int:
             cap = capture.open_camera(capture.CameraSettings(args.camera, args.width, args.height, args.fps,
                                                              exposure_ms=args.exposure_ms))
             print(capture.describe_camera(cap))
-            frames = capture.camera_frames(cap)
+            reader = capture.LatestFrames(cap)  # the newest frame only: no queue, no added latency
+            frames = iter(reader)
         elif args.images:
             frames = capture.folder_frames(args.images, args.fps)
         else:
@@ -168,6 +169,8 @@ def _track(args) -> int:
     except KeyboardInterrupt:
         counts = None
     finally:
+        if reader is not None:
+            reader.close()
         if cap is not None:
             cap.release()
     if counts:

@@ -106,3 +106,36 @@ def test_cli_camera_calibrates_a_folder(tmp_path, capsys):
     assert "RMS reprojection error" in capsys.readouterr().out
     assert CameraCalibration.load(out).fx == pytest.approx(TRUE.fx, rel=0.01)
     assert (tmp_path / "cam_undistorted.png").is_file()
+
+
+class _SlowWire:
+    """Stands in for the USB camera only (the wire): a frame every 5 ms, then unplugged."""
+
+    def __init__(self, n: int):
+        self.n, self.sent = n, 0
+
+    def grab(self) -> bool:
+        import time
+
+        time.sleep(0.005)
+        self.sent += 1
+        return self.sent <= self.n
+
+    def retrieve(self):
+        return True, np.full((4, 4), self.sent, np.uint8)
+
+
+def test_latest_frames_skips_stale_frames_and_reports_unplugging():
+    import time
+
+    from realant_edu.vision.capture import CameraError, LatestFrames
+
+    reader = LatestFrames(_SlowWire(40))
+    seen = []
+    with pytest.raises(CameraError, match="stopped delivering"):
+        for t, frame in reader:
+            seen.append(int(frame[0, 0]))
+            time.sleep(0.02)  # a tracker slower than the camera
+    assert seen == sorted(seen) and len(set(seen)) == len(seen)  # newest first, never twice
+    assert len(seen) < 30 and reader.dropped > 10 and len(seen) + reader.dropped <= 40
+    reader.close()
