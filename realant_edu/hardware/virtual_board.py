@@ -217,7 +217,7 @@ class _PtyRunner:
         self._begin()
         while not self._stop.is_set():
             try:
-                ready, _, _ = select.select([self._master], [], [], 0.001)
+                ready, _, _ = select.select([self._master], [], [], self._timeout(self.now()))
                 data = os.read(self._master, 4096) if ready else b""
             except (OSError, ValueError):
                 data = b""
@@ -228,14 +228,14 @@ class _PtyRunner:
                 if t - self.robot.time > MAX_CATCH_UP:  # keep the board clock and the sim together
                     self._t0 += t - self.robot.time - MAX_CATCH_UP
                     t = self.now()
-                out = self._serve(data, t) if data else b""  # answer first: what came in acts now
+                out = self._serve(data, t)
             if out:
                 self._write(out)
-            with self.robot.lock:
-                self.robot.advance_to(t)
-                out = self._serve(b"", t)
-            if out:
-                self._write(out)
+
+    def _timeout(self, t: float) -> float:
+        """How long to wait for input (s). Short: on a busy machine a thread that polls often is
+        scheduled sooner than one that sleeps until its deadline (measured: 50 vs 26 Hz at load 16)."""
+        return 0.001
 
     def _begin(self) -> None:
         pass
@@ -292,6 +292,7 @@ class VirtualBoard(_PtyRunner):
 
     def _serve(self, data: bytes, t: float) -> bytes:
         us = self._us(t)
+        self.robot.advance_to(t)  # the body up to now; what comes in acts from now on
         if data:
             self.core.receive(data, us)
         self.core.tick(us)
@@ -320,4 +321,6 @@ class VirtualServoBus(_PtyRunner):
         super().__init__(robot, robot_kwargs)
 
     def _serve(self, data: bytes, t: float) -> bytes:
-        return self.robot.bus.transact(data) if data else b""  # a servo answers at once
+        reply = self.robot.bus.transact(data) if data else b""  # a servo answers from its registers
+        self.robot.advance_to(t)
+        return reply
