@@ -29,15 +29,25 @@ def rpy_rate_from_body_omega(rotation: np.ndarray, omega_body: np.ndarray) -> np
 
     Singular at pitch = +-90 deg (the cosine is kept away from 0 there).
     """
-    R = np.asarray(rotation, dtype=np.float64)
-    roll = math.atan2(R[2, 1], R[2, 2])
-    pitch = -math.asin(max(-1.0, min(1.0, R[2, 0])))
-    wx, wy, wz = np.asarray(omega_body, dtype=np.float64)
+    wx, wy, wz = np.asarray(omega_body, dtype=np.float64).tolist()
+    return _rpy_rate(np.asarray(rotation, dtype=np.float64).tolist(), wx, wy, wz)
+
+
+def _rpy_rate(R: list, wx: float, wy: float, wz: float) -> np.ndarray:
+    roll = math.atan2(R[2][1], R[2][2])
+    pitch = -math.asin(max(-1.0, min(1.0, R[2][0])))
     sr, cr = math.sin(roll), math.cos(roll)
     cp = math.cos(pitch)
     cp = math.copysign(max(abs(cp), 1e-9), cp)
     s = sr * wy + cr * wz
     return np.array([wx + s * math.tan(pitch), cr * wy - sr * wz, s / cp])
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b for 3-vectors (np.cross costs ten times more on such small arrays)."""
+    a0, a1, a2 = a
+    b0, b1, b2 = b
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
 def start_height(start: StartPose, joint_angles: np.ndarray) -> float:
@@ -51,7 +61,7 @@ def start_height(start: StartPose, joint_angles: np.ndarray) -> float:
 def check_joint_vector(values: np.ndarray, what: str) -> np.ndarray:
     """An (8,) finite float array, or a ValueError naming the value."""
     q = np.asarray(values, dtype=np.float64)
-    if q.shape != (robot.NUM_JOINTS,) or not np.all(np.isfinite(q)):
+    if q.shape != (robot.NUM_JOINTS,) or not math.isfinite(q.sum()):  # a NaN or inf makes the sum non-finite
         raise ValueError(
             f"{what} must be 8 finite angles in rad in the order {', '.join(robot.JOINT_NAMES)}; got {values!r}"
         )
@@ -92,7 +102,6 @@ class MujocoBackend(Backend):
         self._root_qpos = None if hold_torso else m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "root")]
         self._root_dof = None if hold_torso else m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "root")]
         self._target = np.zeros(robot.NUM_JOINTS)
-        self._mat9 = np.zeros(9)
         mujoco.mj_kinematics(m, self.data)
         self._hold_R = self.data.xmat[self._torso].reshape(3, 3).copy()
         self._hold_position = self.data.site_xpos[self._site].copy()
@@ -166,14 +175,27 @@ class MujocoBackend(Backend):
             position = self._hold_position.copy()
             velocity, rpy_rate = np.zeros(3), np.zeros(3)
         else:
+            # Plain float arithmetic: on 3-vectors it is several times cheaper than numpy calls.
             a, v = self._root_qpos, self._root_dof
-            self._mj.mju_quat2Mat(self._mat9, d.qpos[a + 3:a + 7])
-            R = self._mat9.reshape(3, 3).copy()
-            arm = R[:, 2] * robot.TRACKED_POINT_HEIGHT
-            omega_body = d.qvel[v + 3:v + 6]
-            position = d.qpos[a:a + 3] + arm
-            velocity = d.qvel[v:v + 3] + np.cross(R @ omega_body, arm)
-            rpy_rate = rpy_rate_from_body_omega(R, omega_body)
+            px, py, pz, qw, qx, qy, qz = d.qpos[a:a + 7].tolist()
+            vx, vy, vz, wx, wy, wz = d.qvel[v:v + 6].tolist()  # world linear, body angular
+            n = 1.0 / math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+            qw, qx, qy, qz = qw * n, qx * n, qy * n, qz * n
+            rows = [
+                [1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qw * qz), 2 * (qx * qz + qw * qy)],
+                [2 * (qx * qy + qw * qz), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qw * qx)],
+                [2 * (qx * qz - qw * qy), 2 * (qy * qz + qw * qx), 1 - 2 * (qx * qx + qy * qy)],
+            ]
+            R = np.array(rows)
+            h = robot.TRACKED_POINT_HEIGHT
+            (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rows
+            ox = r00 * wx + r01 * wy + r02 * wz  # angular velocity in the world frame
+            oy = r10 * wx + r11 * wy + r12 * wz
+            oz = r20 * wx + r21 * wy + r22 * wz
+            ax, ay, az = r02 * h, r12 * h, r22 * h  # origin -> tracked point, world
+            position = np.array([px + ax, py + ay, pz + az])
+            velocity = np.array([vx + oy * az - oz * ay, vy + oz * ax - ox * az, vz + ox * ay - oy * ax])
+            rpy_rate = _rpy_rate(rows, wx, wy, wz)
         return Measurement(
             time=d.time - self._t0,
             joint_pos=d.qpos[self.joint_qpos_adr],

@@ -20,6 +20,7 @@ from realant_edu.sim.mujoco_backend import (
     SETTLE_SECONDS,
     SUBSTEPS,
     check_joint_vector,
+    cross,
     rpy_rate_from_body_omega,
     start_height,
 )
@@ -157,7 +158,7 @@ class PybulletBackend(Backend):
             joint_vel=np.array([s[1] for s in states]),
             position=np.array(pos) + arm,
             rotation=R,
-            true_velocity=np.array(lin) + np.cross(omega, arm),
+            true_velocity=np.array(lin) + cross(omega, arm),
             true_rpy_rate=rpy_rate_from_body_omega(R, R.T @ omega),
             extra={"joint_torque": np.array([s[3] for s in states])},
         )
