@@ -71,6 +71,24 @@ def test_python_matches_the_vectors():
         assert gen.run_scenario(scenario["steps"]) == scenario["sent"], name
 
 
+def test_frames_survive_any_split_of_the_byte_stream():
+    """A Bluetooth serial link delivers bytes in arbitrary pieces: framing must not care."""
+    import numpy as np
+
+    rng = np.random.default_rng(4)
+    for case in VECTORS["parse"]:
+        stream = bytes.fromhex(case["stream"])
+        for _ in range(20):
+            parser, frames, k = L.FrameParser(), [], 0
+            while k < len(stream):
+                n = int(rng.integers(1, 12))
+                frames += parser.feed(stream[k : k + n])
+                k += n
+            assert [[f.msg_type, f.seq, f.payload.hex()] for f in frames] == case["frames"]
+            c = parser.counters
+            assert [c.frames, c.crc_errors, c.bad_length, c.bad_version, c.junk_bytes, c.lost] == case["counters"]
+
+
 def test_cpp_matches_the_vectors(build):
     lines = [f"crc {d or '-'}" for d, _ in VECTORS["crc16"]]
     out = run_vectors(build["vectors"], lines)
