@@ -63,3 +63,13 @@ def test_live_meshcat_page_follows_the_env(tmp_path):
     _assert_robot_visible(lying, "live view after reset")
     _assert_robot_visible(standing, "live view after 30 steps")
     assert _changed_share(lying, standing) > 0.01, "the live view did not change after the robot stood up"
+
+
+def test_inline_notebook_replay_shows_the_robot(scripted_log, tmp_path):
+    """The remote-kernel fallback: the replay inline in a cell (an iframe with the page in srcdoc)."""
+    from realant_edu.viz.replay import show_replay
+
+    cell = show_replay(scripted_log, height=340)
+    page = tmp_path / "notebook.html"
+    page.write_text(f"<html><body style='margin:0'>{cell.data}</body></html>")
+    _assert_robot_visible(load_rgb(screenshot(str(page), tmp_path / "cell.png", SIZE, settle_ms=2500)), "inline cell")

@@ -100,3 +100,34 @@ def test_public_names_resolve():
 
     for name in viz.__all__:
         assert callable(getattr(viz, name)), name
+
+
+def _listening_addresses(port: int) -> set[str]:
+    """Local addresses listening on ``port`` (Linux /proc/net/tcp and tcp6, hex as the kernel writes them)."""
+    found = set()
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        try:
+            lines = open(table).read().splitlines()[1:]
+        except OSError:
+            continue
+        for line in lines:
+            local, state = line.split()[1], line.split()[3]
+            addr, p = local.rsplit(":", 1)
+            if state == "0A" and int(p, 16) == port:  # 0A: LISTEN
+                found.add(addr)
+    return found
+
+
+def test_two_viewers_get_their_own_ports_on_loopback_only(viewer):
+    import pathlib
+    from urllib.parse import urlparse
+
+    other = MeshcatViewer()
+    try:
+        ports = {urlparse(v.url).port for v in (viewer, other)}
+        assert len(ports) == 2 and {urlparse(v.zmq_url).port for v in (viewer, other)}.isdisjoint(ports)
+        if pathlib.Path("/proc/net/tcp").exists():
+            for port in ports:
+                assert _listening_addresses(port) == {"0100007F"}, "the web port must listen on 127.0.0.1 only"
+    finally:
+        other.close()
