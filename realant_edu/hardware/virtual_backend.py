@@ -61,6 +61,7 @@ class VirtualBackend(Backend):
             self.board.stop()
             raise
         self.realtime = realtime
+        self.watchdog_restarts = 0
         self._t_reset = time.monotonic()
         self._next = self._t_reset
 
@@ -77,7 +78,17 @@ class VirtualBackend(Backend):
         return self._measure(fresh=True)
 
     def step(self, joint_targets: np.ndarray) -> Measurement:
-        """Send the set-points, wait out the control period (50 ms), and measure."""
+        """Send the set-points, wait out the control period (50 ms), and measure.
+
+        A pause between steps longer than the board's watchdog (a learner updating between
+        steps) relaxes the servos; the next step turns torque back on and counts it in
+        ``extra["watchdog_restarts"]``. An overheat cutoff is NOT undone: it shows in
+        ``extra["overheated"]``.
+        """
+        latest = self.driver.latest()
+        if latest.watchdog == "relaxed" and not latest.overheated:
+            self.driver.torque(True)
+            self.watchdog_restarts += 1
         self.driver.set_targets(joint_targets)
         if self.realtime:
             delay = self._next - time.monotonic()
@@ -101,6 +112,7 @@ class VirtualBackend(Backend):
             true_rpy_rate=sim.true_rpy_rate,
             extra={"joint_torque": t.joint_torque.copy(), "temperature": t.temperature.copy(),
                    "voltage": t.voltage.copy(), "board_flags": t.board_flags, "telemetry_latency": t.latency,
+                   "overheated": t.overheated, "watchdog_restarts": self.watchdog_restarts,
                    "true_joint_pos": sim.joint_pos},
         )
 
