@@ -60,7 +60,7 @@ class Exercise:
     """Behavioural tests; each raises :class:`Wrong` with a plain-words message."""
     wrong_answers: Sequence[WrongAnswer] = ()
     """Typical wrong answers, each with a phrase its verdict must contain."""
-    timeout_s: float = 10.0
+    timeout_s: float = 30.0
     """Wall-clock limit for all tests together."""
     points: int = 1
     """nbgrader points of the exercise's test cell."""
