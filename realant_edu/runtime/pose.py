@@ -1,10 +1,10 @@
 """The pose process: camera frames -> the vision engineer's tracker -> ``pose`` messages.
 
 The tracker is :class:`realant_edu.vision.tracker.PoseTracker`; the frames come from a
-webcam (:mod:`realant_edu.vision.capture`) or, on the virtual robot, from
-:class:`realant_edu.vision.synthetic.SyntheticCamera` rendering the ``scene`` messages of
-the virtual world at the camera's frame rate. Either way every frame gives one ``pose``
-message (``found=False`` when the tag was not seen), stamped with its capture time.
+webcam (:mod:`realant_edu.vision.capture`) or, on the virtual robot, from the vision
+engineer's :class:`realant_edu.vision.pipeline.VirtualCamera` (the synthetic camera and the
+same tracker) rendering the ``scene`` messages of the virtual world at the camera's rate.
+Either way every frame gives one ``pose`` message (``found=False`` when the tag was not seen), stamped with its capture time.
 
     python -m realant_edu.runtime.pose --camera 0 [--calibration cam.yaml]
     python -m realant_edu.runtime.pose --virtual [--fps 30]
@@ -25,11 +25,12 @@ from realant_edu.runtime.transport import Addresses, Receiver, add_address_argum
     open_socket, send
 
 VIRTUAL_FPS = 30.0  # a webcam's rate; rendering and tracking a 1280x720 frame take ~13 ms here
-VIRTUAL_BOARD_XY = (0.2, 0.33)  # m: the floor board beside the virtual robot's start, as `realant track --synthetic`
 
 
 class SceneFrames:
-    """Frames of the virtual robot: the newest ``scene`` state rendered by the synthetic camera."""
+    """The virtual robot filmed: the newest ``scene`` state, rendered and tracked at ``fps``
+    by the vision engineer's :class:`~realant_edu.vision.pipeline.VirtualCamera` (synthetic
+    camera + the real tracker, one shared scene)."""
 
     def __init__(self, context: zmq.Context, scene_pub: str, camera, fps: float = VIRTUAL_FPS, stop=None) -> None:
         self.sock = open_socket(context, zmq.SUB, scene_pub, bind=False, subscribe=("scene",))
@@ -37,7 +38,10 @@ class SceneFrames:
         self.camera, self.fps, self.stop = camera, fps, stop
         self.state: dict | None = None
 
-    def __iter__(self) -> Iterator[tuple[float, np.ndarray]]:
+    def __iter__(self):
+        """TrackResults, one a frame; none until the first scene message arrived."""
+        from realant_edu.sim.base import Measurement
+
         next_t = messages.now()
         while self.stop is None or not self.stop.is_set():
             next_t += 1.0 / self.fps
@@ -51,7 +55,9 @@ class SceneFrames:
             if self.state is None:
                 continue
             s = self.state
-            yield float(s["stamp"]), self.camera.render(s["position"], s["rotation"], s["joint_pos"])
+            m = Measurement(time=float(s["stamp"]), joint_pos=s["joint_pos"], joint_vel=np.zeros_like(s["joint_pos"]),
+                            position=s["position"], rotation=s["rotation"])
+            yield self.camera.track(m)
 
     def close(self) -> None:
         self.sock.close(linger=0)
@@ -77,7 +83,6 @@ def run(addresses: Addresses, virtual: bool, camera_index: int = 0, calibration:
     from realant_edu.runtime.transport import Security
     from realant_edu.vision.calibration import CameraCalibration
     from realant_edu.vision.scene import BoardPlacement
-    from realant_edu.vision.tracker import PoseTracker, TrackerConfig
 
     ctx = zmq.Context()
     security = Security(keys, ctx) if keys else None
@@ -85,15 +90,13 @@ def run(addresses: Addresses, virtual: bool, camera_index: int = 0, calibration:
     beat = Heartbeat(pub, "pose")
     counters = {"frames": 0, "found": 0, "fps": 0.0, "last_reason": ""}
     cal = CameraCalibration.load(calibration) if calibration else CameraCalibration.ideal()
-    board = BoardPlacement(*VIRTUAL_BOARD_XY) if virtual else BoardPlacement(thickness=board_thickness)
-    tracker = PoseTracker(cal, TrackerConfig(board=board))
     cap = scene = None
     try:
         if virtual:
-            from realant_edu.vision.synthetic import SyntheticCamera
+            from realant_edu.vision.pipeline import VirtualCamera
 
-            scene = SceneFrames(ctx, addresses.scene_pub, SyntheticCamera(cal, board=board, rng=np.random.default_rng(0)), fps, stop)
-            frames: Iterator = iter(scene)
+            scene = SceneFrames(ctx, addresses.scene_pub, VirtualCamera(cal, rng=np.random.default_rng(0)), fps, stop)
+            results: Iterator = iter(scene)
             log.info("synthetic camera on the scene at %s, %.0f fps; poses on %s", addresses.scene_pub, fps,
                      addresses.pose_pub)
         else:
@@ -101,13 +104,15 @@ def run(addresses: Addresses, virtual: bool, camera_index: int = 0, calibration:
 
             cap = open_camera(CameraSettings(index=camera_index, width=cal.image_size[0], height=cal.image_size[1]))
             log.info("camera %d: %s; poses on %s", camera_index, describe_camera(cap), addresses.pose_pub)
-            frames = camera_frames(cap, clock=messages.now)
+            from realant_edu.vision.tracker import PoseTracker, TrackerConfig
+
+            tracker = PoseTracker(cal, TrackerConfig(board=BoardPlacement(thickness=board_thickness)))
+            results = (tracker.track(image, t) for t, image in camera_frames(cap, clock=messages.now))
         rate_t, rate_n = messages.now(), 0
         beat("running", counters, force=True)
-        for seq, (t, image) in enumerate(frames):
+        for seq, result in enumerate(results):
             if stop.is_set():
                 break
-            result = tracker.track(image, t)
             send(pub, "pose", **pose_fields(seq, result, messages.now()))
             counters["frames"] += 1
             counters["found"] += int(result.sample.ok)

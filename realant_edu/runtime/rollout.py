@@ -111,6 +111,10 @@ class RolloutServer:
         self.log_dir = Path(log_dir)
         self.backend_kwargs = dict(addresses=self.addresses, keys=keys, reset_mode=reset_mode, hold_time=hold_time,
                                    prompt=prompt, silence_timeout=silence_timeout, connect_timeout=connect_timeout)
+        import torch  # noqa: F401  (now, not at the first request: it takes seconds on a busy machine)
+
+        from realant_edu import envs  # noqa: F401
+
         self.context = zmq.Context()
         self.security = Security(keys, self.context) if keys else None
         self.rep = open_socket(self.context, zmq.REP, self.addresses.rollout_rep, bind=True, security=self.security)

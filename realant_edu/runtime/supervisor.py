@@ -56,7 +56,7 @@ class Supervisor:
 
     def __init__(self, addresses: Addresses, virtual: bool, port: str | None = None, camera: int | None = None,
                  log_dir: str = "episodes", keys: str | None = None, calibration: str | None = None,
-                 camera_calibration: str | None = None, grace: float = 5.0, out: TextIO | None = None,
+                 camera_calibration: str | None = None, grace: float = 10.0, out: TextIO | None = None,
                  extra_rollout: list[str] | None = None) -> None:
         if not virtual and (port is None or camera is None):
             raise ValueError("the real robot needs --port (the board's serial port) and --camera (the webcam index); "

@@ -44,6 +44,12 @@ def reposition(board, body: dict) -> dict:
     return {"ok": True, "detail": ""}
 
 
+def torqued(board) -> int:
+    """How many of the emulated servos hold torque now (the physical truth behind 'servos safe')."""
+    with board.robot.lock:
+        return sum(bool(s.torque_active()) for s in board.robot.servos)
+
+
 def run(port_file: str | None, scene_pub: str, virtual_rep: str, start: str = "lying", seed: int = 0,
         rate: float = SCENE_HZ, stop=None) -> int:
     log = setup_logging("virtual")
@@ -94,7 +100,7 @@ def run(port_file: str | None, scene_pub: str, virtual_rep: str, start: str = "l
                  rotation=m.rotation, joint_pos=m.joint_pos)
             seq += 1
             beat("running", {"scene": seq, "port": port, "overruns": board.robot.overruns,
-                             "dropped_output": board.dropped_output, **requests})
+                             "dropped_output": board.dropped_output, "servos_with_torque": torqued(board), **requests})
     finally:
         board.stop()
         pub.close(linger=0)
