@@ -1,8 +1,12 @@
-"""Updates per second of TD3, SAC and REDQ on this CPU, and REDQ against a looped baseline.
+"""Updates per second of TD3, SAC and REDQ on this CPU, and REDQ against looped baselines.
 
-Prints figures; asserts nothing. The baseline is the same REDQ with its 10 critics stored as
-10 separate networks run in a Python loop (``REDQConfig(vectorised=False)``), the way most
-implementations do it, measured in the same process, interleaved with ours.
+Prints figures; asserts nothing. Two baselines, measured in the same process, interleaved
+with ours (same math, same batch, same policy delay 20):
+- "straightforward": the way most REDQ implementations (the authors' redq_sac.py included)
+  do it: 10 separately stored Q networks run in a Python loop, one Adam per network, and a
+  Python loop over parameters for the Polyak update;
+- "loop, fused optimiser": our REDQ with ``vectorised=False``: the same loop over 10 modules
+  but sharing our fused Adam and one-call Polyak, to show what the batched matmuls alone give.
 
     .venv/bin/python benchmarks/bench_updates.py --threads 2
 """
@@ -10,17 +14,64 @@ implementations do it, measured in the same process, interleaved with ours.
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import os
 import time
 
 import numpy as np
 import torch
 
 from realant_edu.rl.buffer import ReplayBuffer
-from realant_edu.rl.redq import REDQ, REDQConfig
+from realant_edu.rl.common import as_tensors
+from realant_edu.rl.redq import REDQ, REDQConfig, redq_target
 from realant_edu.rl.sac import SAC, SACConfig
 from realant_edu.rl.td3 import TD3, TD3Config
 
 OBS, ACT, BATCH = 116, 8, 256  # RealAnt: 4 stacked 29-value frames, 8 servos
+
+
+class StraightforwardREDQ(REDQ):
+    """REDQ as most code writes it: a list of Q networks, one Adam each, loops everywhere."""
+
+    def __init__(self, obs_dim: int, act_dim: int, cfg: REDQConfig):
+        super().__init__(obs_dim, act_dim, dataclasses.replace(cfg, vectorised=False))
+        self.q_nets = list(self.critic.nets)
+        self.q_targets = list(self.critic_target.nets)
+        self.q_optimizers = [torch.optim.Adam(q.parameters(), lr=cfg.lr) for q in self.q_nets]
+        self.optimizers["actor"] = torch.optim.Adam(self.actor.parameters(), lr=cfg.lr)
+
+    def update(self, batch):
+        b, c = as_tensors(batch), self.cfg
+        x = torch.cat([b["obs"], b["act"]], -1)
+        with torch.no_grad():
+            next_act, next_log_pi = self.actor(b["next_obs"], generator=self.generator)
+            x2 = torch.cat([b["next_obs"], next_act], -1)
+            next_q = torch.stack([self.q_targets[i](x2).squeeze(-1) for i in self.sample_subset().tolist()])
+            y = redq_target(b["rew"], b["terminated"], next_q, next_log_pi, self.log_alpha.exp().item(), c.gamma)
+        loss = sum((q(x).squeeze(-1) - y).pow(2).mean() for q in self.q_nets)
+        for opt in self.q_optimizers:
+            opt.zero_grad()
+        loss.backward()
+        for opt in self.q_optimizers:
+            opt.step()
+        with torch.no_grad():
+            for q, q_targ in zip(self.q_nets, self.q_targets):
+                for p, p_targ in zip(q.parameters(), q_targ.parameters()):
+                    p_targ.data.mul_(1 - c.tau).add_(c.tau * p.data)
+        self.updates += 1
+        if self.updates % c.policy_delay == 0:
+            alpha = self.log_alpha.exp().detach()
+            act, log_pi = self.actor(b["obs"], generator=self.generator)
+            xa = torch.cat([b["obs"], act], -1)
+            actor_loss = (alpha * log_pi - torch.stack([q(xa).squeeze(-1) for q in self.q_nets]).mean(0)).mean()
+            self.optimizers["actor"].zero_grad()
+            actor_loss.backward()
+            self.optimizers["actor"].step()
+            alpha_loss = -(self.log_alpha * (log_pi.detach() + self.target_entropy)).mean()
+            self.optimizers["alpha"].zero_grad()
+            alpha_loss.backward()
+            self.optimizers["alpha"].step()
+        return {}
 
 
 def matmul_gflops(seconds: float = 2.0) -> float:
@@ -36,14 +87,16 @@ def matmul_gflops(seconds: float = 2.0) -> float:
     return 2 * BATCH * 256 * 256 * n / (time.perf_counter() - t0) / 1e9
 
 
-def flops_per_update(agent) -> float:
-    """Multiply-add FLOPs of one update, counted with torch's FLOP counter."""
+def flops_per_update(agent, n: int = 20) -> float:
+    """FLOPs of one update (matmuls, as torch's FLOP counter counts them), averaged over n
+    updates so that the delayed actor updates are included in proportion."""
     from torch.utils.flop_counter import FlopCounterMode
 
     batch = agent._bench_buffer.sample(BATCH, np.random.default_rng(1))
     with FlopCounterMode(display=False) as counter:
-        agent.update(batch)
-    return counter.get_total_flops()
+        for _ in range(n):
+            agent.update(batch)
+    return counter.get_total_flops() / n
 
 
 def rate(agent, n: int) -> float:
@@ -73,19 +126,29 @@ def main() -> None:
         "TD3 (2 critics, policy delay 2)": TD3(OBS, ACT, TD3Config()),
         "SAC (2 critics)": SAC(OBS, ACT, SACConfig()),
         "REDQ (10 critics, vectorised, policy delay 20)": REDQ(OBS, ACT, REDQConfig()),
-        "REDQ baseline (10 looped critics, policy delay 20)": REDQ(OBS, ACT, REDQConfig(vectorised=False)),
+        "REDQ baseline: loop, fused optimiser": REDQ(OBS, ACT, REDQConfig(vectorised=False)),
+        "REDQ baseline: straightforward (loops, 10 Adams)": StraightforwardREDQ(OBS, ACT, REDQConfig()),
     }
     for a in agents.values():
         a._bench_buffer = buf
-    gflops = matmul_gflops()
+    load_before = os.getloadavg()
     names = list(agents)
     rates: dict[str, list[float]] = {k: [] for k in names}
+    peaks = []
     for _ in range(args.rounds):
+        peaks.append(matmul_gflops())
         for k in names:
             n = args.updates * (3 if "REDQ" not in k else 1)
             rates[k].append(rate(agents[k], n))
+    peaks.append(matmul_gflops())
+    gflops = float(np.median(peaks))
     print(f"torch {torch.__version__}, {args.threads} thread(s), batch {BATCH}, obs {OBS}, act {ACT}")
-    print(f"measured matmul throughput (256x256 @ 256x256, float32): {gflops:.1f} GFLOP/s\n")
+    print(f"measured matmul throughput (256x256 @ 256x256, float32): {gflops:.1f} GFLOP/s "
+          f"(median of {len(peaks)}, between the rounds: {', '.join(f'{p:.0f}' for p in peaks)})")
+    load_after = os.getloadavg()
+    print(f"1-min load average before {load_before[0]:.1f}, after {load_after[0]:.1f}"
+          + ("  WARNING: other processes share these cores; figures understate this CPU" if
+             max(load_before[0], load_after[0]) > args.threads + 0.5 else "") + "\n")
     print(f"| {'agent':52s} | updates/s (median; min-max) | GFLOP/update | share of matmul GFLOP/s |")
     print(f"|{'-' * 54}|-----------------------------|--------------|-------------------------|")
     med = {}
@@ -95,9 +158,11 @@ def main() -> None:
         fl = flops_per_update(agents[k]) / 1e9
         print(f"| {k:52s} | {med[k]:6.1f} ({r[0]:.1f}-{r[-1]:.1f})          | {fl:12.2f} | "
               f"{100 * fl * med[k] / gflops:22.0f}% |")
-    ours, base = med[names[2]], med[names[3]]
-    print(f"\nREDQ vectorised / looped baseline: {ours / base:.2f}x")
-    print(f"2000 REDQ updates (one episode block): {2000 / ours:.0f} s (baseline {2000 / base:.0f} s)")
+    ours, loop, base = med[names[2]], med[names[3]], med[names[4]]
+    print(f"\nREDQ vectorised / straightforward baseline: {ours / base:.2f}x")
+    print(f"REDQ vectorised / loop with fused optimiser: {ours / loop:.2f}x")
+    print(f"2000 REDQ updates (one episode block): {2000 / ours:.0f} s "
+          f"(straightforward baseline {2000 / base:.0f} s, loop with fused optimiser {2000 / loop:.0f} s)")
 
 
 if __name__ == "__main__":
