@@ -8,6 +8,7 @@ the offset, and the sign of the change is the direction. Servos must answer on I
 
 from __future__ import annotations
 
+import time
 from typing import Callable
 
 import numpy as np
@@ -28,8 +29,14 @@ POSITIVE_TURN = {
 
 
 def _positions(board) -> np.ndarray:
-    board.wait_telemetry(1.0)  # a frame sampled after the person pressed Enter
-    return np.mean([board.wait_telemetry(1.0).raw_position for _ in range(FRAMES_AVERAGED)], axis=0)
+    """Position registers averaged over a few frames, all sampled after the person pressed Enter."""
+    pressed = time.monotonic()
+    frames: list[np.ndarray] = []
+    while len(frames) < FRAMES_AVERAGED:
+        t = board.wait_telemetry(1.0)
+        if t.sample_time > pressed:
+            frames.append(t.raw_position)
+    return np.mean(frames, axis=0)
 
 
 def calibrate(board, ask: Callable[[str], object] = input, say: Callable[[str], None] = print) -> robot.Calibration:

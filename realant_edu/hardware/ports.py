@@ -51,3 +51,20 @@ def probe(device: str, baud: int = 1_000_000, timeout: float = 1.0) -> str:
     info = board.info
     board.close()
     return f"RealAnt {info.kind}, firmware {info.firmware[0]}.{info.firmware[1]}, protocol {info.protocol}"
+
+
+def find_board(baud: int = 1_000_000, timeout: float = 1.0) -> str:
+    """The first port where a RealAnt board (or a virtual one) answers the handshake.
+
+    Raises BoardError listing what was tried when none does.
+    """
+    from realant_edu.hardware.driver import BoardError
+
+    tried = []
+    for info in list_ports():
+        answer = probe(info.device, baud=baud, timeout=timeout)
+        if answer.startswith("RealAnt"):
+            return info.device
+        tried.append(f"{info.device}: {answer}")
+    raise BoardError("no RealAnt board found. Tried:\n  " + "\n  ".join(tried or ["(no serial ports at all)"])
+                     + "\nPlug the board in, or start one with `realant board virtual`.")

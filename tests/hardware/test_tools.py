@@ -115,6 +115,12 @@ def test_cli_lists_ports_with_what_they_are(vboard, capsys):
     assert vboard.port not in capsys.readouterr().out
 
 
+def test_find_board_finds_the_running_virtual_board(vboard):
+    from realant_edu.hardware.ports import find_board
+
+    assert find_board(timeout=0.5) == vboard.port
+
+
 def test_cli_runs_the_virtual_board(capsys):
     from realant_edu.cli import main
 
