@@ -74,6 +74,7 @@ class MujocoBackend(Backend):
     Public: ``model`` and ``data`` (``mujoco.MjModel`` / ``MjData``), ``joint_qpos_adr`` and
     ``joint_dof_adr`` (joint order), ``servo``. Measurements carry ground truth and, in
     ``extra["joint_torque"]``, the servos' drive torques (N*m) at the end of the step.
+    After each step ``data``'s kinematics (xpos, xmat, site_xpos) match ``qpos``, ready to render.
     """
 
     name = "mujoco"
@@ -93,6 +94,9 @@ class MujocoBackend(Backend):
         jid = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in robot.JOINT_NAMES]
         self.joint_qpos_adr = np.array([m.jnt_qposadr[j] for j in jid])
         self.joint_dof_adr = np.array([m.jnt_dofadr[j] for j in jid])
+        # The joints sit in joint order in qpos/qvel: plain slices read them fastest.
+        self._qpos_slice = self._as_slice(self.joint_qpos_adr)
+        self._qvel_slice = self._as_slice(self.joint_dof_adr)
         aid = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in robot.JOINT_NAMES]
         if aid != list(range(robot.NUM_JOINTS)):
             raise RuntimeError(f"actuators are not in joint order: {aid}")
@@ -108,10 +112,19 @@ class MujocoBackend(Backend):
         self._t0 = 0.0
         self.reset("lying", np.zeros(robot.NUM_JOINTS), np.random.default_rng(0))
 
+    @staticmethod
+    def _as_slice(adr: np.ndarray):
+        if np.all(np.diff(adr) == 1):
+            return slice(int(adr[0]), int(adr[-1]) + 1)
+        return adr
+
     # -- the servo model: one substep ------------------------------------------------------
     def _substeps(self, n: int) -> None:
         self.data.ctrl[:] = self._target
         self._mj.mj_step(self.model, self.data, n)
+        # mj_step leaves xpos/xmat/site_xpos one substep behind qpos: bring them up to date
+        # (2 us) so that viewers and cameras reading ``data`` see the state just measured.
+        self._mj.mj_kinematics(self.model, self.data)
 
     # -- Backend ---------------------------------------------------------------------------
     def reset(self, start: StartPose, joint_angles: np.ndarray, rng: np.random.Generator) -> Measurement:
@@ -166,8 +179,7 @@ class MujocoBackend(Backend):
     def measure(self) -> Measurement:
         """The current state as a Measurement (fresh arrays), without stepping.
 
-        Read from qpos/qvel: after ``mj_step`` MuJoCo's derived quantities (xpos, xmat,
-        cvel) still describe the state before the last substep's integration.
+        Read from qpos/qvel (MuJoCo's cvel lags them by one substep after ``mj_step``).
         """
         d = self.data
         if self.hold_torso:
@@ -198,8 +210,8 @@ class MujocoBackend(Backend):
             rpy_rate = _rpy_rate(rows, wx, wy, wz)
         return Measurement(
             time=d.time - self._t0,
-            joint_pos=d.qpos[self.joint_qpos_adr],
-            joint_vel=d.qvel[self.joint_dof_adr],
+            joint_pos=d.qpos[self._qpos_slice].copy(),
+            joint_vel=d.qvel[self._qvel_slice].copy(),
             position=position,
             rotation=R,
             true_velocity=velocity,

@@ -237,3 +237,15 @@ def test_rpy_rate_matches_finite_differences_of_the_angles():
         W = R_of(rpy).T @ dR  # skew matrix of the body-frame angular velocity
         omega_body = np.array([W[2, 1], W[0, 2], W[1, 0]])
         np.testing.assert_allclose(rpy_rate_from_body_omega(R_of(rpy), omega_body), rate, atol=1e-5)
+
+
+@pytest.mark.parametrize("joint", ["fl_hip", "br_ankle"])
+def test_one_setpoint_on_the_floor_bends_the_others_only_a_little(floor_backend, joint):
+    j = robot.joint_index(joint)
+    floor_backend.reset("standing", STAND, RNG)
+    target = STAND.copy()
+    target[j] += math.radians(15.0)
+    m = hold(floor_backend, target, 1.0)[-1]
+    moved = np.degrees(m.joint_pos - STAND)
+    assert moved[j] == pytest.approx(15.0, abs=2.0)
+    assert np.max(np.abs(np.delete(moved, j))) < 4.0, moved

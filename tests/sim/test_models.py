@@ -91,3 +91,16 @@ def test_bad_friction_is_refused():
         MujocoBackend(friction=0.0)
     with pytest.raises(ValueError, match="friction"):
         PybulletBackend(friction=-1.0)
+
+
+def test_mujoco_data_is_up_to_date_after_a_step():
+    """Viewers read ``data``: after a step its site positions match the measurement."""
+    import mujoco
+
+    b = MujocoBackend()
+    b.reset("lying", np.zeros(8), np.random.default_rng(0))
+    b.set_torso_pose([0.0, 0.0, 0.3], [1.0, 0.0, 0.0, 0.0])
+    m = b.step(np.zeros(8))  # falling: a stale pose would be 2.4 mm too high
+    site = mujoco.mj_name2id(b.model, mujoco.mjtObj.mjOBJ_SITE, "tracked_point")
+    np.testing.assert_allclose(b.data.site_xpos[site], m.position, atol=1e-9)
+    np.testing.assert_allclose(b.data.xmat[1].reshape(3, 3), m.rotation, atol=1e-9)
