@@ -10,6 +10,9 @@ moves the LEFT feet (fl, bl) backward and the RIGHT feet (br, fr) forward; a pos
 moves the foot down.
 
     realant gait --backend mujoco --seconds 10
+
+Measured with the defaults (10 s of gait after a 1 s stand-up, floor friction 0.8):
+MuJoCo +0.205 m/s (2.05 m, 1 deg of yaw), PyBullet +0.238 m/s (2.38 m, 0 deg).
 """
 
 from __future__ import annotations
