@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -159,8 +160,14 @@ def make_sim(name: str, friction: float | None = None):
 
 
 def run(args: argparse.Namespace) -> int:
-    params = GaitParams(**{f.name: getattr(args, f.name) for f in fields(GaitParams)})
-    backend = make_sim(args.backend, args.friction)
+    try:
+        params = GaitParams(**{f.name: getattr(args, f.name) for f in fields(GaitParams)})
+        if not args.seconds > 0:
+            raise ValueError(f"--seconds must be positive, got {args.seconds!r}")
+        backend = make_sim(args.backend, args.friction)
+    except ValueError as e:
+        print(f"realant gait: {e}", file=sys.stderr)
+        return 2
     try:
         result = run_gait(backend, args.seconds, params)
     finally:

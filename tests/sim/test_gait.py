@@ -51,3 +51,12 @@ def test_bad_gait_params():
     with pytest.raises(ValueError, match="seconds"):
         run_gait(MujocoBackend(), seconds=0.0)
     assert robot.NUM_JOINTS == 8
+
+
+def test_gait_command_bad_input_is_a_clear_error(capsys):
+    from realant_edu.cli import main
+
+    assert main(["gait", "--seconds", "0"]) == 2
+    assert "--seconds must be positive, got 0.0" in capsys.readouterr().err
+    assert main(["gait", "--friction", "-1"]) == 2
+    assert "friction must be a positive number, got -1.0" in capsys.readouterr().err
