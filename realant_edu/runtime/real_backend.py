@@ -173,7 +173,8 @@ class RealBackend(Backend):
         """Ask the virtual world to put the body in the start pose (REQ, 5 s)."""
         import uuid
 
-        sock = open_socket(self.context, zmq.REQ, self.addresses.virtual_rep, bind=False, security=self.security)
+        # the virtual world runs beside the virtual board, on this machine: loopback, no CURVE
+        sock = open_socket(self.context, zmq.REQ, self.addresses.virtual_rep, bind=False)
         try:
             send(sock, "reposition", request_id=uuid.uuid4().hex, start=start,
                  joint_pos=np.asarray(joint_angles, np.float64), seed=int(rng.integers(2**31)))

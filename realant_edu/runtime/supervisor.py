@@ -98,10 +98,11 @@ class Supervisor:
                     time.sleep(0.05)
             child.proc = subprocess.Popen(child.argv, stdin=subprocess.DEVNULL if child.name != "rollout" else None)
             self._say(f"started {child.name} (pid {child.proc.pid})")
-        for address in (self.addresses.control_pub, self.addresses.pose_pub, self.addresses.rollout_pub,
-                        self.addresses.scene_pub if self.virtual else None):
+        for address, security in ((self.addresses.control_pub, self.security), (self.addresses.pose_pub, self.security),
+                                  (self.addresses.rollout_pub, self.security),
+                                  (self.addresses.scene_pub if self.virtual else None, None)):  # virtual: loopback
             if address:
-                sock = open_socket(self.context, zmq.SUB, address, bind=False, security=self.security,
+                sock = open_socket(self.context, zmq.SUB, address, bind=False, security=security,
                                    subscribe=("status", "telemetry", "fault"))
                 self._subs.append(Receiver(sock, ("status", "telemetry", "fault", "pose", "scene"), "supervisor"))
         self._cmd = open_socket(self.context, zmq.PUB, self.addresses.control_sub, bind=False, security=self.security)
