@@ -7,7 +7,8 @@
 - :func:`tracking_quality`: estimated height and attitude against the truth, and where the tag was lost.
 - :func:`servo_temperatures`: the eight servos' temperatures with the AX-12A's shutdown limit.
 
-Notebooks call them and show the returned figure; ``fig.savefig(path)`` writes it.
+Notebooks call them (``plt.show()`` or the cell's end shows the figure); ``fig.savefig(path)``
+writes it.
 """
 
 from __future__ import annotations
@@ -25,10 +26,14 @@ X_LABELS = {"env_steps": "environment steps", "episode": "episode", "minutes": "
 
 
 def _figure(nrows: int = 1, ncols: int = 1, **kw: Any) -> tuple[Any, Any]:
-    """A Figure not attached to pyplot's state (safe under any backend, never opens a window)."""
-    from matplotlib.figure import Figure
+    """A pyplot Figure, so that a notebook's inline backend (or ``plt.show()``) shows it.
 
-    fig = Figure(figsize=kw.pop("figsize", (7, 4)), layout="constrained")
+    Headless, matplotlib falls back to Agg by itself; scripts that draw many figures should
+    ``plt.close(fig)`` after saving each.
+    """
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure(figsize=kw.pop("figsize", (7, 4)), layout="constrained")
     axes = fig.subplots(nrows, ncols, squeeze=False, **kw)
     return fig, axes
 

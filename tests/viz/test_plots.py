@@ -11,6 +11,14 @@ from matplotlib.figure import Figure
 from realant_edu.viz import plots
 
 
+@pytest.fixture(autouse=True)
+def _close_figures():
+    import matplotlib.pyplot as plt
+
+    yield
+    plt.close("all")
+
+
 def _labels(fig):
     return [ax.get_ylabel() for ax in fig.axes] + [ax.get_xlabel() for ax in fig.axes]
 
