@@ -1,6 +1,5 @@
 """Sockets: a receiver never crashes on garbage; CURVE lets in only clients with the keys."""
 
-import numpy as np
 import pytest
 import zmq
 

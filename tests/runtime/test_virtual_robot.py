@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -25,7 +24,7 @@ from realant_edu.runtime.client import RemoteCollector
 from realant_edu.runtime.episode_log import EpisodeRecord
 from realant_edu.runtime.real_backend import RobotFault
 from realant_edu.runtime.supervisor import Supervisor
-from realant_edu.runtime.transport import Addresses, Receiver, open_socket, send
+from realant_edu.runtime.transport import Addresses, Receiver, open_socket
 
 pytestmark = pytest.mark.timeout(600)
 
@@ -135,9 +134,12 @@ def _rows(path: Path) -> list[dict]:
         return list(csv.DictReader(f))
 
 
-def test_a_notebook_env_drives_the_virtual_robot(virtual_robot):
+def test_a_notebook_env_drives_the_virtual_robot(virtual_robot, tmp_path):
+    from realant_edu.runtime.recording import RecordEpisodes
+
     env = gym.make("RealAnt-Stand-v0", backend="real", max_episode_steps=10,
                    backend_kwargs=dict(addresses=virtual_robot.a, hold_time=0.5))
+    env = RecordEpisodes(env, tmp_path, run="notebook")
     try:
         obs, _ = env.reset(seed=0)
         assert obs.shape == (robot.OBS_SIZE,)
@@ -153,6 +155,9 @@ def test_a_notebook_env_drives_the_virtual_robot(virtual_robot):
         env.close()
     closed = time.monotonic()
     wait_for("torque off after close", lambda: virtual_robot.servos_with_torque(since=closed) == 0, 5)
+    rec = EpisodeRecord.load(env.last_log)
+    assert rec.steps == 10 and rec.meta["backend"] == "virtual" and len(rec["telemetry_time"]) >= 10
+    np.testing.assert_array_equal(rec.transitions()["next_obs"][-1], obs)
 
 
 def test_td3_run_survives_a_killed_client_and_keeps_its_step_period(virtual_robot, tmp_path):
