@@ -104,3 +104,18 @@ def test_mujoco_data_is_up_to_date_after_a_step():
     site = mujoco.mj_name2id(b.model, mujoco.mjtObj.mjOBJ_SITE, "tracked_point")
     np.testing.assert_allclose(b.data.site_xpos[site], m.position, atol=1e-9)
     np.testing.assert_allclose(b.data.xmat[1].reshape(3, 3), m.rotation, atol=1e-9)
+
+
+def test_pybullet_clients_are_separate_and_close_disconnects():
+    import pybullet as p
+
+    a, b = PybulletBackend(), PybulletBackend()
+    assert a.client != b.client
+    a.step(np.full(8, 0.3))
+    mb = b.measure()
+    assert np.max(np.abs(mb.joint_pos)) < 1e-6  # stepping one world leaves the other alone
+    client = a.client
+    a.close()
+    assert not p.isConnected(physicsClientId=client)
+    b.close()
+    a.close()  # twice is harmless
