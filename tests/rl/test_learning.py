@@ -3,8 +3,8 @@
 Stand (reward -(z - 0.12)^2 per step) is the cheapest task to show learning: TD3 (small
 64-unit networks, batch 128) with three random episodes and 600 updates in all (a few
 seconds on a free core) gets the deterministic policy's return near the best possible 0
-(-0.033 measured), where random actions score about -0.7 on the same starts (they often
-tip the robot). A constant action of 0.5 on every joint scores about -0.03 and all zeros
+(-0.043 measured), where random actions score -0.32 on the same five starts (they often
+tip the robot). About 80 s of CPU time. A constant action of 0.5 on every joint scores about -0.03 and all zeros
 about -0.27, so the test demands the policy found a standing posture, not just stillness.
 """
 
