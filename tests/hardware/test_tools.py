@@ -149,8 +149,8 @@ def test_virtual_backend_stands_up_through_the_driver_at_20_hz():
         assert m.position[2] == pytest.approx(robot.standing_height(np.radians(robot.STAND_ANKLE_DEG)), abs=0.02)
         assert m.joint_pos == pytest.approx(m.extra["true_joint_pos"], abs=0.01)
         assert m.joint_pos[1] == pytest.approx(np.radians(robot.STAND_ANKLE_DEG), abs=0.03)
-        time.sleep(1.2)  # a learner's pause: the board's watchdog relaxes the servos
-        assert backend.driver.latest().watchdog == "relaxed"
+        time.sleep(1.0)  # a learner's pause: the board's watchdog relaxes the servos
+        until(backend.driver, lambda t: t.watchdog == "relaxed")
         m = backend.step(robot.standing_joint_angles())
         assert m.extra["watchdog_restarts"] == 1
         assert until(backend.driver, lambda t: t.torque_on).watchdog == "following"
