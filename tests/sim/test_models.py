@@ -111,9 +111,9 @@ def test_pybullet_clients_are_separate_and_close_disconnects():
 
     a, b = PybulletBackend(), PybulletBackend()
     assert a.client != b.client
+    before = b.measure()
     a.step(np.full(8, 0.3))
-    mb = b.measure()
-    assert np.max(np.abs(mb.joint_pos)) < 1e-6  # stepping one world leaves the other alone
+    np.testing.assert_array_equal(b.measure().joint_pos, before.joint_pos)  # one world steps alone
     client = a.client
     a.close()
     assert not p.isConnected(physicsClientId=client)
