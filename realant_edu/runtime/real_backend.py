@@ -169,6 +169,22 @@ class RealBackend(Backend):
             f"the pose process at {self.addresses.pose_pub} sends poses but has not seen the robot's tag for "
             f"{timeout:.0f} s: put the robot on the floor board, tag up, in view of the camera")
 
+    def _relax_confirmed(self, timeout: float = 2.0) -> None:
+        """Relax until telemetry shows torque off (a fresh PUB socket loses its first messages)."""
+        end = messages.now() + timeout
+        while True:
+            seq = self._command("relax")
+            n = len(self.telemetry)
+            self._wait_until(messages.now() + robot.CONTROL_DT)
+            fresh = [b for _, b in self.telemetry[n:]]
+            if fresh and not fresh[-1]["torque_on"] and fresh[-1]["command_seq"] >= seq - 1:
+                return
+            if messages.now() > end:
+                raise RobotNotReady(
+                    f"the control process at {self.addresses.control_sub} does not apply our commands (torque still "
+                    f"{'on' if fresh and fresh[-1]['torque_on'] else 'unknown'} after {timeout:.0f} s of relax): "
+                    "check the --control-sub address")
+
     def _reposition(self, start: StartPose, joint_angles: np.ndarray, rng: np.random.Generator) -> None:
         """Ask the virtual world to put the body in the start pose (REQ, 5 s)."""
         import uuid
@@ -201,7 +217,7 @@ class RealBackend(Backend):
         """Relax, (prompt,) hold the start pose, wait for a found pose; then start the 20 Hz clock."""
         self._clear_recording()
         self.wait_ready(need_pose=False)
-        self.relax()  # servos safe, and any standing fault acknowledged
+        self._relax_confirmed()  # servos safe, any standing fault acknowledged, and our commands arrive
         mode = self.reset_mode
         if mode == "auto":
             mode = "reposition" if "virtual" in self.board_kind else "prompt"

@@ -16,7 +16,8 @@ from realant_edu.runtime.transport import Addresses, Receiver, open_socket, send
 
 
 class Wire(threading.Thread):
-    """Telemetry at 50 Hz echoing the last set-point, lying poses at 30 Hz, bad messages mixed in."""
+    """Telemetry at 50 Hz echoing the last command (set-point, torque), lying poses at 25 Hz, bad
+    messages mixed in."""
 
     def __init__(self, addresses: Addresses):
         super().__init__(daemon=True)
@@ -29,17 +30,17 @@ class Wire(threading.Thread):
         self.commands: list[dict] = []
 
     def run(self):
-        q, seq, k = np.zeros(8), -1, 0
+        q, seq, k, torque = np.zeros(8), -1, 0, False
         while not self.stop.is_set():
             for _, c in self.cmd.drain():
                 self.commands.append(c)
-                seq = c["seq"]
+                seq, torque = c["seq"], c["kind"] == "setpoint"
                 if c["joint_target"] is not None:
                     q = c["joint_target"]
             now = messages.now()
             if self.telemetry_on.is_set():
                 send(self.tel, "telemetry", seq=k, stamp=now, board_time=now, joint_pos=q, joint_vel=np.zeros(8),
-                     torque_on=True, command_seq=seq, board={"kind": "test wire"})
+                     torque_on=torque, command_seq=seq, board={"kind": "test wire"})
             if k % 5 == 0:  # the bad ones: garbage, wrong version, oversized
                 self.tel.send_multipart([b"telemetry", b"\xc1nonsense"])
                 self.pose.send_multipart([b"pose", messages.encode("pose", seq=k, stamp=now, found=False, latency=0.0)[1]
