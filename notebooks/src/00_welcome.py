@@ -86,6 +86,22 @@ ax.set_title("RealAnt from above, legs flat")
 plt.show()
 
 # %% [markdown]
+# And in 3D: the MuJoCo simulator (lesson 05) standing the robot up from lying, replayed in
+# a meshcat viewer inside the notebook. Drag to turn the view, scroll to zoom.
+
+# %%
+import gymnasium as gym
+
+from realant_edu.viz import record_rollout, show_replay
+
+env = gym.make("RealAnt-Stand-v0")
+stand = robot.joint_targets_to_action(robot.standing_joint_angles())
+log = record_rollout(env, lambda obs: stand, steps=30, seed=0)
+env.close()
+print(f"tag height: {log.position[0, 2]:.3f} m lying, {log.position[-1, 2]:.3f} m after 1.5 s")
+show_replay(log)
+
+# %% [markdown]
 # ## 4. How exercises work
 #
 # Each lesson has exercises. You write your answer in a cell marked `YOUR CODE HERE`,
