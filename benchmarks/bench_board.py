@@ -95,6 +95,7 @@ def main() -> None:
         board.torque(True)
         q = robot.standing_joint_angles()
         lat, echo = [], []
+        rng = np.random.default_rng(0)  # random gaps: no phase lock with the 100 Hz telemetry
         n0, t_start = board.telemetry_count, time.monotonic()
         while time.monotonic() - t_start < args.seconds:
             t_send = time.monotonic()
@@ -105,7 +106,7 @@ def main() -> None:
                 if tel.last_setpoint_seq == seq:
                     echo.append(tel.host_time - t_send)
                     break
-            time.sleep(0.02)
+            time.sleep(0.02 + rng.uniform(0, 0.01))
         rate = (board.telemetry_count - n0) / (time.monotonic() - t_start)
         print(f"telemetry: {rate:.1f} Hz; latency median {pct(lat, 50):.2f} ms, p99 {pct(lat, 99):.2f} ms "
               f"(n={len(lat)})")
