@@ -116,14 +116,14 @@ def main() -> None:
     print(f"  free-running, no viewer     : {_ms(free_bare)}")
     print(f"  free-running, live view     : {_ms(free_viewed)}")
     print(f"    overhead (median diff)    : {1e3 * (statistics.median(free_viewed) - statistics.median(free_bare)):6.3f} ms"
-          f"  (poses sent {sent_free['sent']}, dropped as stale {sent_free['dropped']})")
+          f"  (poses sent {sent_free['sent']}, skipped as stale {sent_free['dropped']})")
     print(f"    wrapper's own work        : {_ms(own)}")
     print(f"  20 Hz paced, no viewer      : {_ms(paced_bare)}")
     print(f"  20 Hz paced, live view      : {_ms(paced_viewed)}")
     print(f"    overhead (median diff)    : {1e3 * (statistics.median(paced_viewed) - statistics.median(paced_bare)):6.3f} ms")
     print(f"    wrapper's own work        : {_ms(paced_own)}  (poses shown {paced_sent} of {args.paced_steps})")
     print(f"  sender: one pose reaches the server in {1e3 * viewer.stats['send_s']:.2f} ms on average "
-          "(nine transforms, pipelined)")
+          "(nine transforms, pipelined, from the relay process)")
     print(f"  synchronous set_pose        : {_ms(sync)}  (nine round trips; not used by the live view)")
     print("goal: under 2 ms per step")
     viewed.close()

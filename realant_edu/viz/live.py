@@ -42,6 +42,7 @@ class _Sender(threading.Thread):
         self._idle.set()
         self._pending: RobotPose | None = None
         self._stopping = False
+        self.published = 0  # poses handed over
         self.sent = 0  # poses sent
         self.dropped = 0  # poses replaced by a newer one before they were sent
         self.failed: str | None = None
@@ -49,6 +50,7 @@ class _Sender(threading.Thread):
 
     def submit(self, pose: RobotPose) -> None:
         with self._lock:
+            self.published += 1
             if self._pending is not None:
                 self.dropped += 1
             self._pending = pose
@@ -105,7 +107,6 @@ class _Sender(threading.Thread):
                         self._idle.set()
         except zmq.ZMQError as e:  # zmq.Again on a timeout
             self.failed = f"meshcat server at {self.zmq_url} stopped answering ({e}); live view stopped"
-            warnings.warn(self.failed, RuntimeWarning, stacklevel=1)
         finally:
             self._idle.set()
             sock.close()
@@ -139,6 +140,7 @@ class MeshcatViewer:
         self.max_rate_hz = max_rate_hz
         self.follow = follow
         self._sender: _Sender | None = None
+        self._warned = False
         build_scene(vis, prefix, board=board)
 
     @property
@@ -161,19 +163,35 @@ class MeshcatViewer:
             self._sender.start()
         if self._sender.failed is None:
             self._sender.submit(pose)
+        else:
+            self._warn_failed()
+
+    def _warn_failed(self) -> None:
+        if self._sender is not None and self._sender.failed and not self._warned:
+            self._warned = True
+            warnings.warn(self._sender.failed, RuntimeWarning, stacklevel=3)
 
     def flush(self, timeout: float = 5.0) -> bool:
         """Wait until the newest published pose is on the server (tests, screenshots)."""
-        return True if self._sender is None else self._sender.flush(timeout)
+        if self._sender is None:
+            return True
+        done = self._sender.flush(timeout)
+        self._warn_failed()
+        return done
+
+    @property
+    def failed(self) -> str | None:
+        """Why the live view stopped (the server stopped answering), or None."""
+        return None if self._sender is None else self._sender.failed
 
     @property
     def stats(self) -> dict[str, float]:
-        """Poses sent, dropped (replaced by a newer one before the sender got to them), and the
-        mean time one pose took to reach the server (s)."""
+        """Poses published, sent, dropped (replaced by a newer one before the sender got to
+        them), and the mean time one pose took to reach the server (s)."""
         s = self._sender
         if s is None:
-            return {"sent": 0, "dropped": 0, "send_s": 0.0}
-        return {"sent": s.sent, "dropped": s.dropped, "send_s": s.busy_s / max(s.sent, 1)}
+            return {"published": 0, "sent": 0, "dropped": 0, "send_s": 0.0}
+        return {"published": s.published, "sent": s.sent, "dropped": s.dropped, "send_s": s.busy_s / max(s.sent, 1)}
 
     def show(self, height: int = 420) -> Any:
         """The live view inline in a notebook cell (needs the browser on the kernel's machine)."""

@@ -39,7 +39,7 @@ def test_newest_pose_wins_and_reaches_the_server(viewer):
         viewer.publish(p)
     assert viewer.flush(timeout=10)
     stats = viewer.stats
-    assert stats["sent"] + stats["dropped"] == 50 and stats["sent"] >= 1
+    assert stats["published"] == 50 and 1 <= stats["sent"] <= 50
     sent = _server_transforms(viewer)
     np.testing.assert_allclose(sent["/meshcat/realant/torso"][:3, 3], poses[-1].body_origin(), atol=1e-12)
     np.testing.assert_allclose(sent["/meshcat"][:3, 3], [-0.49, 0, 0], atol=1e-12)  # the view follows the robot
@@ -77,8 +77,9 @@ def test_a_dead_server_never_blocks_the_loop():
     for i in range(100):
         viewer.publish(RobotPose.lying(np.full(8, 0.001 * i)))
     assert time.perf_counter() - start < 1.0  # generous: each publish only hands over a pose
-    viewer.flush(timeout=10)  # the sender times out on the dead server (2 s) and stops
-    assert viewer._sender.failed and "stopped answering" in viewer._sender.failed
+    with pytest.warns(RuntimeWarning, match="stopped answering"):
+        viewer.flush(timeout=10)  # the relay times out on the dead server (2 s) and stops
+    assert viewer.failed and "stopped answering" in viewer.failed
     viewer.publish(RobotPose.lying())  # and publishing after that is a no-op, not an error
     viewer.close()
 
