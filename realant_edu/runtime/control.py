@@ -57,6 +57,7 @@ class Controller:
         self.latched: str = ""  # the fault that set-points wait on (cleared by a relax)
         self.last_command = messages.now()
         self.command_seq = -1
+        self.joint_target: np.ndarray | None = None  # the set-points last sent to the board
         self.seq = self.fault_seq = 0
         self.counters = {"telemetry": 0, "commands": 0, "faults": 0, "reopened": 0}
         self._seen_telemetry = 0
@@ -125,12 +126,14 @@ class Controller:
             self.board.torque(True)
             self.torque_on = True
         self.board.set_targets(body["joint_target"])
+        self.joint_target = np.asarray(body["joint_target"], np.float64)
         self.command_seq = body["seq"]
 
     # -- the loop ---------------------------------------------------------------------------------
     def publish(self, t) -> None:
         send(self.pub, "telemetry", seq=self.seq, stamp=float(t.host_time), board_time=float(t.board_time),
-             joint_pos=t.joint_pos, joint_vel=t.joint_vel, joint_target=None, load=None,
+             joint_pos=t.joint_pos, joint_vel=t.joint_vel, joint_target=self.joint_target,
+             joint_torque=t.joint_torque,
              voltage=t.voltage, temperature=t.temperature, servo_flags=t.servo_flags.astype(np.int64),
              torque_on=bool(t.torque_on), command_seq=int(self.command_seq),
              board={"kind": self.board.info.kind, "flags": int(t.board_flags), "watchdog": t.watchdog,

@@ -45,7 +45,7 @@ ARRAYS: dict[str, tuple[str, str]] = {
     "telemetry_joint_vel": ("rad/s", "(N, 8) joint speeds"),
     "telemetry_joint_target": ("rad", "(N, 8) set-points in force (NaN: not reported)"),
     "telemetry_temperature": ("degC", "(N, 8) servo temperatures (NaN: not reported)"),
-    "telemetry_load": ("fraction", "(N, 8) servo loads (NaN: not reported)"),
+    "telemetry_joint_torque": ("N*m", "(N, 8) joint torques from the servos' loads (NaN: not reported)"),
     "telemetry_torque_on": ("bool", "(N,) torque enabled"),
     "telemetry_command_seq": ("count", "(N,) last command applied"),
     "pose_time": ("s", "(M,) capture time of each pose since the reset"),

@@ -4,7 +4,8 @@ The tracker is :class:`realant_edu.vision.tracker.PoseTracker`; the frames come 
 webcam (:mod:`realant_edu.vision.capture`) or, on the virtual robot, from the vision
 engineer's :class:`realant_edu.vision.pipeline.VirtualCamera` (the synthetic camera and the
 same tracker) rendering the ``scene`` messages of the virtual world at the camera's rate.
-Either way every frame gives one ``pose`` message (``found=False`` when the tag was not seen), stamped with its capture time.
+Either way every frame gives one ``pose`` message (``found=False`` when the tag was not
+seen), stamped with its capture time.
 
     python -m realant_edu.runtime.pose --camera 0 [--calibration cam.yaml]
     python -m realant_edu.runtime.pose --virtual [--fps 30]

@@ -309,7 +309,7 @@ class RealBackend(Backend):
             pose_row = -1 if pose_row <= self._used_pose else pose_row
         self._used_pose = max(self._used_pose, len(self.poses) - 1)
         self.steps.append((now - self._t0, tel_row, pose_row, late))
-        extra = {k: tel[k] for k in ("temperature", "load", "voltage", "joint_target") if tel.get(k) is not None}
+        extra = {k: tel[k] for k in ("temperature", "joint_torque", "voltage", "joint_target") if tel.get(k) is not None}
         extra["torque_on"] = tel["torque_on"]
         return Measurement(time=now - self._t0, joint_pos=np.array(tel["joint_pos"], dtype=np.float64),
                            joint_vel=np.array(tel["joint_vel"], dtype=np.float64), position=position,
@@ -341,7 +341,7 @@ class RealBackend(Backend):
             "telemetry_joint_vel": col(tel, "joint_vel", (J,)),
             "telemetry_joint_target": col(tel, "joint_target", (J,)),
             "telemetry_temperature": col(tel, "temperature", (J,)),
-            "telemetry_load": col(tel, "load", (J,)),
+            "telemetry_joint_torque": col(tel, "joint_torque", (J,)),
             "telemetry_torque_on": col(tel, "torque_on", (), bool, False),
             "telemetry_command_seq": col(tel, "command_seq", (), np.int64, -1),
             "pose_time": np.array([b["stamp"] - t0 for _, b in poses], np.float64),

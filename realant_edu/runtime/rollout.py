@@ -5,8 +5,9 @@ rewards are the sim's own code) driven by the policy the request carries:
 
 1. receive an ``episode_request`` (REP socket): the actor's architecture and safetensors
    weights, or ``policy="random"``;
-2. reset: wait for fresh telemetry and poses, relax and prompt a person to reposition the
-   robot (real board) or hold the start pose (virtual board);
+2. reset: wait for fresh telemetry, relax (confirmed by telemetry), prompt a person to
+   reposition the robot (real board) or ask the virtual world to (virtual board), hold the
+   start pose, and wait for a fresh pose of the tag;
 3. run the policy at 20 Hz (the backend's clock), clipping and counting its actions;
 4. save the episode log (always, aborted episodes too), relax the servos, answer with an
    ``episode_result`` (transitions and health) or an ``error`` saying what failed.

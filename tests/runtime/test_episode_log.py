@@ -26,7 +26,7 @@ def _arrays(T=5, N=12, M=8):
         "telemetry_time": np.arange(N) * 0.025, "telemetry_board_time": np.arange(N) * 0.025,
         "telemetry_joint_pos": np.zeros((N, 8)), "telemetry_joint_vel": np.zeros((N, 8)),
         "telemetry_joint_target": np.full((N, 8), np.nan), "telemetry_temperature": np.full((N, 8), 30.0),
-        "telemetry_load": np.full((N, 8), np.nan), "telemetry_torque_on": np.ones(N, bool),
+        "telemetry_joint_torque": np.full((N, 8), np.nan), "telemetry_torque_on": np.ones(N, bool),
         "telemetry_command_seq": np.arange(N), "pose_time": np.arange(M) * 0.033, "pose_found": pose_found,
         "pose_position": pos, "pose_rotation": rot,
     }
