@@ -39,8 +39,12 @@ def _positions(board) -> np.ndarray:
     return np.mean(frames, axis=0)
 
 
-def calibrate(board, ask: Callable[[str], object] = input, say: Callable[[str], None] = print) -> robot.Calibration:
-    """Walk a person through the eight joints on a connected Board; return the Calibration."""
+def calibrate(board, ask: Callable[[str], object] | None = None, say: Callable[[str], None] = print) -> robot.Calibration:
+    """Walk a person through the eight joints on a connected Board; return the Calibration.
+
+    ``ask(prompt)`` waits for the person (default: ``input``); ``say`` prints.
+    """
+    ask = ask or input
     board.torque(False)
     ids = [int(i) for i in board.config.servo_ids]
     say("Torque is off: the legs move freely. For each joint, hold the leg where asked and press Enter.")

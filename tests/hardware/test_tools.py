@@ -15,21 +15,28 @@ from realant_edu.hardware.driver import Board
 from hw_helpers import MOUNTING, until
 
 
-def test_calibrate_finds_ids_zeros_and_directions_of_a_robot_mounted_anyhow(vboard):
-    """A scripted 'person' holds each joint at zero, then turns it +0.4 rad (gravity off: hands hold the legs)."""
+def test_calibrate_finds_ids_zeros_and_directions_of_a_robot_mounted_anyhow(vboard, tmp_path, monkeypatch, capsys):
+    """`realant board calibrate` with a scripted 'person' who holds each joint at zero, then
+    turns it +0.4 rad (gravity off: hands hold the legs). The YAML it writes is the mounting."""
+    from realant_edu.cli import main
+
     sim = vboard.robot.sim
     with vboard.robot.lock:
         sim.model.opt.gravity[:] = 0.0
 
-    def person(prompt: str) -> None:
+    def person(prompt: str = "") -> str:
         name = prompt.split(":")[0]
         k = robot.joint_index(name)
         with vboard.robot.lock:
             sim.data.qpos[sim.joint_qpos_adr[k]] = 0.0 if "ZERO" in prompt else 0.4
             sim.data.qvel[:] = 0.0
+        return ""
 
-    with Board(vboard.port) as board:  # knows nothing of the mounting
-        cal = calibrate(board, ask=person, say=lambda s: None)
+    monkeypatch.setattr("builtins.input", person)
+    out = tmp_path / "my_ant.yaml"
+    assert main(["board", "calibrate", "--port", vboard.port, "--out", str(out)]) == 0  # knows nothing of the mounting
+    assert f"wrote {out}" in capsys.readouterr().out
+    cal = robot.Calibration.load(out)
     for name in robot.JOINT_NAMES:
         got, true = cal.joints[name], MOUNTING.joints[name]
         assert (got.servo_id, got.direction) == (true.servo_id, true.direction), name
