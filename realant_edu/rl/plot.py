@@ -11,12 +11,18 @@ import numpy as np
 
 
 def read_csv(path: Path) -> dict[str, np.ndarray]:
-    """A CSV log as columns of floats (empty cells are NaN)."""
+    """A CSV log as columns: floats (empty cells are NaN), or strings where a cell is text."""
     with open(path, newline="") as f:
         rows = list(csv.DictReader(f))
     if not rows:
         return {}
-    return {k: np.array([float(r[k]) if r[k] != "" else np.nan for r in rows]) for k in rows[0]}
+    out = {}
+    for k in rows[0]:
+        try:
+            out[k] = np.array([float(r[k]) if r[k] != "" else np.nan for r in rows])
+        except ValueError:
+            out[k] = np.array([r[k] for r in rows])
+    return out
 
 
 def run_label(run: Path) -> str:
@@ -33,11 +39,12 @@ def curves(runs: list[Path], log: str = "metrics.csv", metric: str = "return") -
     episodes all seeds of that label have reached."""
     groups: dict[str, list[dict[str, np.ndarray]]] = defaultdict(list)
     for run in runs:
+        label = run_label(Path(run))
         data = read_csv(Path(run) / log)
         if data and metric not in data:
             raise ValueError(f"{run}/{log} has no column {metric!r}; columns are {sorted(data)}")
         if data:
-            groups[run_label(Path(run))].append(data)
+            groups[label].append(data)
     out = {}
     for label, datas in groups.items():
         n = min(len(d["episode"]) for d in datas)
@@ -63,7 +70,8 @@ def plot_runs(runs: list[Path], out: Path, metric: str = "return", log: str = "m
     fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
     for label, c in data.items():
         for ax, x in zip(axes, ("episode", "minutes")):
-            ax.plot(c[x], c["mean"], label=f"{label} ({int(c['seeds'][0])} seed{'s' * (c['seeds'][0] > 1)}, "
+            seeds = int(c["seeds"][0])
+            ax.plot(c[x], c["mean"], label=f"{label} ({seeds} seed{'s' if seeds > 1 else ''}, "
                                            f"{len(c['episode'])} ep)" if x == "episode" else None)
             ax.fill_between(c[x], c["min"], c["max"], alpha=0.25)
     axes[0].set_xlabel("episode")

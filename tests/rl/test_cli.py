@@ -1,0 +1,35 @@
+"""`realant train`, `eval` and `plot` end to end on a tiny run."""
+
+import shutil
+
+import pytest
+
+from realant_edu.cli import main
+from realant_edu.rl.plot import read_csv
+
+TINY = ["--algo", "td3", "--task", "stand", "--episodes", "2", "--random-episodes", "1", "--eval-every", "0",
+        "--updates-per-episode", "5", "--hidden", "16", "16", "16", "--batch-size", "16", "--threads", "1",
+        "--no-progress"]
+
+
+def test_train_eval_plot(tmp_path, capsys):
+    run = tmp_path / "a"
+    assert main(["train", "--run", str(run), *TINY]) == 0
+    with pytest.raises(SystemExit, match="already exists"):
+        main(["train", "--run", str(run), *TINY])
+    with pytest.raises(SystemExit, match="only --episodes and --threads may change"):
+        main(["train", "--resume", str(run), "--lr", "0.1"])
+    assert main(["train", "--resume", str(run), "--episodes", "3", "--no-progress"]) == 0
+    assert read_csv(run / "metrics.csv")["episode"].tolist() == [1, 2, 3]
+    assert main(["eval", str(run), "--episodes", "1"]) == 0
+    assert "checkpoint after 3 episodes" in capsys.readouterr().out
+    shutil.copytree(run, tmp_path / "b")  # a second "seed" for the spread
+    out = tmp_path / "curves.png"
+    assert main(["plot", str(run), str(tmp_path / "b"), "--out", str(out)]) == 0
+    assert out.stat().st_size > 10_000
+    curve = read_csv(out.with_suffix(".csv"))
+    assert curve["seeds"].tolist() == [2, 2, 2] and curve["episode"].tolist() == [1, 2, 3]
+    with pytest.raises(SystemExit, match="no column 'speed'"):
+        main(["plot", str(run), "--metric", "speed", "--out", str(out)])
+    with pytest.raises(SystemExit, match="not a run folder"):
+        main(["plot", str(tmp_path), "--out", str(out)])
