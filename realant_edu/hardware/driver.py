@@ -43,7 +43,7 @@ class Telemetry:
     """One telemetry frame from the board, in joint space (joint order, contract units)."""
 
     host_time: float  # time.monotonic() when the frame arrived
-    sample_time: float  # when the board sampled the servos, on the host clock (estimated)
+    sample_time: float  # when the board sampled the servos, on the host clock (estimated, see sync_clock)
     board_time: float  # s, the board's own clock (unwrapped)
     joint_pos: np.ndarray  # (8,) rad
     joint_vel: np.ndarray  # (8,) rad/s
@@ -166,7 +166,7 @@ class Board:
         self._thread.start()
         try:
             self._handshake(timeout)
-            self._sync_clock()
+            self.sync_clock()
             self._command(L.CONFIG, self.config.pack(), "configure the board")
         except BaseException:
             self.close(safe=False)
@@ -312,8 +312,12 @@ class Board:
                              "from this package's firmware/ folder")
         self.info = BoardInfo(self.port, hello.protocol, hello.firmware, L.BOARD_KINDS.get(hello.board_kind, "unknown"))
 
-    def _sync_clock(self) -> None:
-        """Estimate host time - board time from the fastest of a few PING round trips."""
+    def sync_clock(self) -> None:
+        """Estimate host time - board time from the fastest of a few PING round trips.
+
+        Done at the handshake; call it again now and then (between episodes): the board's
+        crystal drifts by tens of ppm, which is a few ms after a few minutes.
+        """
         best = None
         for k in range(CLOCK_SYNC_PINGS):
             token = (0x5000 + k) & 0xFFFFFFFF

@@ -69,6 +69,7 @@ class VirtualBackend(Backend):
         """Place the simulated body in the start pose, torque on, holding ``joint_angles``."""
         q = np.asarray(joint_angles, dtype=np.float64)
         self.driver.torque(False)
+        self.driver.sync_clock()
         self.robot.reset(start, q, rng)
         self.driver.torque(True)
         self.driver.set_targets(q)
