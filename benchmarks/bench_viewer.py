@@ -123,7 +123,7 @@ def main() -> None:
     print(f"    overhead (median diff)    : {1e3 * (statistics.median(paced_viewed) - statistics.median(paced_bare)):6.3f} ms")
     print(f"    wrapper's own work        : {_ms(paced_own)}  (poses shown {paced_sent} of {args.paced_steps})")
     print(f"  sender: one pose reaches the server in {1e3 * viewer.stats['send_s']:.2f} ms on average "
-          "(nine transforms, pipelined, from the relay process)")
+          "(nine transforms, pipelined, from the sender thread)")
     print(f"  synchronous set_pose        : {_ms(sync)}  (nine round trips; not used by the live view)")
     print("goal: under 2 ms per step")
     viewed.close()
