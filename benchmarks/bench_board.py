@@ -18,7 +18,6 @@ import argparse
 import os
 import select
 import statistics
-import struct
 import threading
 import time
 import tty
@@ -80,14 +79,9 @@ def main() -> None:
         board = Board(vb.port)
         print(f"handshake + clock sync + config: {(time.perf_counter() - t0) * 1e3:.1f} ms")
         rtts = []
-        for k in range(300):
-            token = 0x10000 + k
-            t = time.monotonic()
-            board._send(L.PING, struct.pack(L.PING_FORMAT, token))
-            with board._cond:
-                board._cond.wait_for(lambda: token in board._pongs, 1.0)
-                _, t_recv = board._pongs.pop(token)
-            rtts.append(t_recv - t)
+        for _ in range(300):
+            t_send, t_recv, _ = board.ping()
+            rtts.append(t_recv - t_send)
         ratio = statistics.median(rtts) / statistics.median(base)
         print(f"PING RTT via link + board core: median {pct(rtts, 50):.3f} ms, p99 {pct(rtts, 99):.3f} ms "
               f"({ratio:.1f}x the raw echo)")

@@ -312,6 +312,20 @@ class Board:
                              "from this package's firmware/ folder")
         self.info = BoardInfo(self.port, hello.protocol, hello.firmware, L.BOARD_KINDS.get(hello.board_kind, "unknown"))
 
+    def ping(self) -> tuple[float, float, float]:
+        """One PING round trip: (host send time, host receive time, board time of the answer), s."""
+        self._ping_token = (getattr(self, "_ping_token", 0x5000) + 1) & 0xFFFFFFFF
+        token = self._ping_token
+        t_send = time.monotonic()
+        self._send(L.PING, struct.pack(L.PING_FORMAT, token))
+        with self._cond:
+            self._cond.wait_for(lambda: token in self._pongs or self._failure is not None, ACK_TIMEOUT)
+            self._check()
+            if token not in self._pongs:
+                raise BoardError(f"the board on {self.port} did not answer PING within {ACK_TIMEOUT} s")
+            us, t_recv = self._pongs.pop(token)
+        return t_send, t_recv, self._board_seconds(us)
+
     def sync_clock(self) -> None:
         """Estimate host time - board time from the fastest of a few PING round trips.
 
@@ -319,19 +333,11 @@ class Board:
         crystal drifts by tens of ppm, which is a few ms after a few minutes.
         """
         best = None
-        for k in range(CLOCK_SYNC_PINGS):
-            token = (0x5000 + k) & 0xFFFFFFFF
-            t_send = time.monotonic()
-            self._send(L.PING, struct.pack(L.PING_FORMAT, token))
-            with self._cond:
-                self._cond.wait_for(lambda: token in self._pongs or self._failure is not None, ACK_TIMEOUT)
-                self._check()
-                if token not in self._pongs:
-                    raise BoardError(f"the board on {self.port} did not answer PING within {ACK_TIMEOUT} s")
-                us, t_recv = self._pongs.pop(token)
+        for _ in range(CLOCK_SYNC_PINGS):
+            t_send, t_recv, board = self.ping()
             rtt = t_recv - t_send
             if best is None or rtt < best[0]:
-                best = (rtt, (t_send + t_recv) / 2 - self._board_seconds(us))
+                best = (rtt, (t_send + t_recv) / 2 - board)
         self.round_trip, self.clock_offset = best
 
     # -- the public API -------------------------------------------------------------------
