@@ -154,7 +154,8 @@ class Board:
         self._pongs: dict[int, tuple[int, float]] = {}
         self._hello: L.HelloReply | None = None
         self._hello_time = 0.0
-        self.events: deque[BoardEvent] = deque(maxlen=256)
+        self.events: deque[BoardEvent] = deque(maxlen=256)  # the latest 256 (see event_count)
+        self.event_count = 0  # events received in all, for "what is new since I last looked"
         self.bytes_received = 0
         self._failure: BoardError | None = None
         self._stop = threading.Event()
@@ -214,6 +215,7 @@ class Board:
                 code, slot, value = struct.unpack(L.EVENT_FORMAT, f.payload)
                 joint = robot.JOINT_NAMES[slot] if slot < robot.NUM_JOINTS else None
                 self.events.append(BoardEvent(now, L.EVENT_NAMES.get(code, f"event {code}"), joint, value))
+                self.event_count += 1
             self._cond.notify_all()
 
     def _decode_telemetry(self, t: L.TelemetryFrame, now: float) -> Telemetry:
@@ -342,7 +344,11 @@ class Board:
 
     # -- the public API -------------------------------------------------------------------
     def torque(self, on: bool) -> None:
-        """Torque on (the servos first hold where they are) or off. Raises BoardError if refused."""
+        """Torque on or off; raises BoardError if refused (a servo too hot).
+
+        On: the board first sets every goal to the servo's PRESENT position (no jump), so a
+        set-point sent before torque-on is replaced; send the set-point again after it.
+        """
         self._command(L.TORQUE, bytes([1 if on else 0]), "turn torque " + ("on" if on else "off"))
 
     def set_servo_id(self, old: int, new: int) -> None:

@@ -77,6 +77,7 @@ def test_watchdog_holds_then_relaxes_when_the_host_goes_silent(vboard, driver):
     assert time.monotonic() - silent_from >= 1.0  # not before the relax time
     assert all(s.get("torque_enable") == 0 for s in vboard.robot.servos)
     assert [e.name for e in driver.events if e.name.startswith("watchdog")] == ["watchdog hold", "watchdog relax"]
+    assert driver.event_count == len(driver.events)
     driver.set_targets(np.zeros(8))  # a set-point alone does not bring torque back
     assert not driver.wait_telemetry().torque_on
 
