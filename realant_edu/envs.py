@@ -6,6 +6,7 @@ Switching from sim to the robot is one word: ``backend="mujoco"`` -> ``"real"``.
 from __future__ import annotations
 
 import importlib
+import math
 from collections import deque
 from typing import Any
 
@@ -19,8 +20,7 @@ from realant_edu.estimation import (
     PoseEstimator,
     body_from_truth,
     build_frame,
-    matrix_from_rpy,
-    rpy_from_matrix,
+    rpy_tuple_from_matrix,
 )
 from realant_edu.sim.base import Backend, Measurement
 from realant_edu.tasks import Task, make_task
@@ -160,8 +160,9 @@ class RealAntEnv(gym.Env):
 
         self.backend: Backend = make_backend(backend, **(backend_kwargs or {}))
         self.estimator = PoseEstimator(*self._estimator_args)
-        self._frames: deque[np.ndarray] = deque(maxlen=self.stack)
-        self._poses: deque[tuple[float, np.ndarray, np.ndarray] | None] = deque()
+        self._frames = np.zeros((self.stack, robot.OBS_FRAME_SIZE), np.float32)  # oldest first
+        self._poses: deque[tuple[float, np.ndarray, np.ndarray] | None] = deque()  # delayed (t, xyz, rpy)
+        self._true_rpy = (0.0, 0.0, 0.0)
         self.last_measurement: Measurement | None = None
         self.steps = 0
         self.clipped_total = 0
@@ -171,40 +172,46 @@ class RealAntEnv(gym.Env):
 
     # -- the pose path: what the estimator is fed --------------------------------------
     def _measured_pose(self, m: Measurement):
-        """The pose the estimator sees now: on sims, a delayed and noisy copy of the truth."""
+        """(t, position, rpy) the estimator sees now: on sims, a delayed and noisy copy of the truth.
+
+        Noise is drawn from the env's own generator: on x, y, z (m) and on roll, pitch, yaw (rad).
+        """
         t = m.pose_time if m.pose_time is not None else m.time
+        if m.position is None or m.rotation is None:
+            pose = None
+        else:
+            self._true_rpy = rpy_tuple_from_matrix(m.rotation)
+            pose = (t, tuple(m.position.tolist()), self._true_rpy)
         if not self.backend.simulated:
-            return t, m.position, m.rotation
-        pose = None
-        if m.position is not None and m.rotation is not None:
-            rng = self.np_random
-            position = m.position + rng.normal(0.0, self.xyz_noise, 3) if self.xyz_noise else m.position
-            rotation = m.rotation
-            if self.rpy_noise:
-                rotation = matrix_from_rpy(*(rpy_from_matrix(m.rotation) + rng.normal(0.0, self.rpy_noise, 3)))
-            pose = (t, position, rotation)
+            return pose
+        if pose is not None and (self.xyz_noise or self.rpy_noise):
+            n = self.np_random.normal(0.0, 1.0, 6).tolist()
+            sx, sr = self.xyz_noise, self.rpy_noise
+            (x, y, z), (r, p, w) = pose[1], self._true_rpy
+            pose = (t, (x + sx * n[0], y + sx * n[1], z + sx * n[2]), (r + sr * n[3], p + sr * n[4], w + sr * n[5]))
         self._poses.append(pose)
         if len(self._poses) <= self.latency_steps:
-            return self._poses[0] if self._poses[0] is not None else (t, None, None)
-        delayed = self._poses.popleft()
-        return delayed if delayed is not None else (t, None, None)
+            return self._poses[0]  # the first pose stands for the ones before the episode began
+        return self._poses.popleft()
 
     def _frame(self, m: Measurement, first: bool) -> np.ndarray:
-        t, position, rotation = self._measured_pose(m)
+        pose = self._measured_pose(m)
         if self.true_velocities and m.true_velocity is not None:
             body = body_from_truth(m.position, m.rotation, m.true_velocity, m.true_rpy_rate)
         elif first:
-            if position is None:
+            if pose is None:
                 raise RuntimeError(
                     f"the {self.backend_name} backend gave no pose at reset: is the robot's tag in view of the camera?"
                 )
-            body = self.estimator.reset(t, position, rotation)
+            body = self.estimator.reset_rpy(*pose)
+        elif pose is None:
+            body = self.estimator.update_rpy(m.time, None, None)
         else:
-            body = self.estimator.update(t, position, rotation)
+            body = self.estimator.update_rpy(*pose)
         return build_frame(body, m.joint_pos, m.joint_vel)
 
     def _observation(self) -> np.ndarray:
-        return np.concatenate(self._frames).astype(np.float32)
+        return self._frames.reshape(-1).copy()
 
     def _info(self, m: Measurement, terms: dict[str, float], clipped: int) -> dict[str, Any]:
         info: dict[str, Any] = {
@@ -215,8 +222,8 @@ class RealAntEnv(gym.Env):
             "pose_outliers": self.estimator.outliers,
         }
         if self.backend.simulated and m.position is not None:
-            yaw = rpy_from_matrix(m.rotation)[2]
-            self._yaw += (yaw - self._yaw + np.pi) % (2 * np.pi) - np.pi
+            yaw = self._true_rpy[2]
+            self._yaw += (yaw - self._yaw + math.pi) % (2 * math.pi) - math.pi
             info.update(
                 true_position=m.position.copy(),
                 true_rotation=m.rotation.copy(),
@@ -242,12 +249,11 @@ class RealAntEnv(gym.Env):
         self._poses.clear()
         self.estimator = PoseEstimator(*self._estimator_args)
         frame = self._frame(m, first=True)
-        self._frames.clear()
-        self._frames.extend([frame] * self.stack)
+        self._frames[:] = frame
         self.task.reset(frame)
         if m.position is not None and self.backend.simulated:
             self._start_x = float(m.position[0])
-            self._yaw = self._start_yaw = float(rpy_from_matrix(m.rotation)[2])
+            self._yaw = self._start_yaw = self._true_rpy[2]
         return self._observation(), self._info(m, {}, 0)
 
     def step(self, action):
@@ -259,7 +265,8 @@ class RealAntEnv(gym.Env):
         self.last_measurement = m
         self.steps += 1
         frame = self._frame(m, first=False)
-        self._frames.append(frame)
+        self._frames[:-1] = self._frames[1:]
+        self._frames[-1] = frame
         reward, terms = self.task.reward(frame)
         truncated = self.steps >= self.max_episode_steps
         return self._observation(), float(reward), False, truncated, self._info(m, terms, clipped)

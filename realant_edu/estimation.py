@@ -32,13 +32,16 @@ from realant_edu import robot
 
 def rpy_from_matrix(R: np.ndarray) -> np.ndarray:
     """(roll, pitch, yaw) in rad of a body-to-world rotation R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    return np.array(rpy_tuple_from_matrix(R))
+
+
+def rpy_tuple_from_matrix(R: np.ndarray) -> tuple[float, float, float]:
+    """:func:`rpy_from_matrix` as a tuple of floats (cheaper on the env's hot path)."""
     R = np.asarray(R, dtype=np.float64)
     if R.shape != (3, 3):
         raise ValueError(f"a rotation matrix must have shape (3, 3), got {R.shape}")
-    pitch = math.asin(max(-1.0, min(1.0, -R[2, 0])))
-    roll = math.atan2(R[2, 1], R[2, 2])
-    yaw = math.atan2(R[1, 0], R[0, 0])
-    return np.array([roll, pitch, yaw])
+    (r00, _, _), (r10, _, _), (r20, r21, r22) = R.tolist()
+    return math.atan2(r21, r22), math.asin(max(-1.0, min(1.0, -r20))), math.atan2(r10, r00)
 
 
 def matrix_from_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
@@ -83,12 +86,6 @@ def wrap_angle(a: float) -> float:
     return (a + math.pi) % (2 * math.pi) - math.pi
 
 
-def rotation_angle_between(R1: np.ndarray, R2: np.ndarray) -> float:
-    """Angle (rad) of the rotation that takes R1 to R2."""
-    c = (np.trace(R1.T @ R2) - 1.0) / 2.0
-    return math.acos(max(-1.0, min(1.0, c)))
-
-
 # ---------------------------------------------------------------------------------------
 # Filters
 # ---------------------------------------------------------------------------------------
@@ -126,34 +123,29 @@ class HoloborodkoDifferentiator:
         self.weights = holoborodko_coefficients(n)
         self.delay_samples = (n - 1) / 2
         self.size = size
+        self._window = np.zeros((n, size))  # oldest sample first
         self._t: deque[float] = deque(maxlen=n)
-        self._x: deque[np.ndarray] = deque(maxlen=n)
+        self._zero = np.zeros(size)
 
     def reset(self, t: float, x: np.ndarray) -> None:
         """Start afresh from one sample, as if the signal had been constant before it."""
-        x = np.asarray(x, dtype=np.float64).reshape(self.size)
+        self._window[:] = np.reshape(x, self.size)
         self._t.clear()
-        self._x.clear()
         self._t.append(float(t))
-        self._x.append(x)
 
     def update(self, t: float, x: np.ndarray) -> np.ndarray:
         """Add a sample; return d/dt of the signal at the window's centre."""
-        if not self._x:
+        if not self._t:
             self.reset(t, x)
-            return np.zeros(self.size)
+            return self._zero.copy()
+        w = self._window
+        w[:-1] = w[1:]
+        w[-1] = x
         self._t.append(float(t))
-        self._x.append(np.asarray(x, dtype=np.float64).reshape(self.size))
-        count = len(self._x)
-        if count < 2:
-            return np.zeros(self.size)
-        h = (self._t[-1] - self._t[0]) / (count - 1)
+        h = (self._t[-1] - self._t[0]) / (len(self._t) - 1)
         if h <= 0:
-            return np.zeros(self.size)
-        window = np.empty((self.n, self.size))
-        window[self.n - count :] = np.asarray(self._x)
-        window[: self.n - count] = self._x[0]
-        return self.weights @ window / h
+            return self._zero.copy()
+        return self.weights @ w / h
 
 
 class LowPass:
@@ -189,33 +181,36 @@ class OutlierFilter:
 
     min_z: float = -0.05  # m, a tracked point this far under the floor is a bad detection
     max_jump: float = 0.15  # m between consecutive accepted samples
-    max_rotation_jump: float = math.radians(20)  # rad between consecutive accepted samples
+    max_rotation_jump: float = math.radians(20)  # rad, in roll, pitch or yaw between accepted samples
     relock_after: int = 5
 
     def __post_init__(self) -> None:
-        self._last: tuple[np.ndarray, np.ndarray] | None = None
+        self._last: tuple[tuple[float, ...], tuple[float, ...]] | None = None
         self._rejected_in_row = 0
         self.rejected = 0
 
-    def reset(self, position: np.ndarray, rotation: np.ndarray) -> None:
-        self._last = (position, rotation)
+    def reset(self, position, rpy) -> None:
+        self._last = (tuple(position), tuple(rpy))
         self._rejected_in_row = 0
         self.rejected = 0
 
-    def check(self, position: np.ndarray, rotation: np.ndarray) -> str | None:
-        """None if the sample is accepted (and becomes the reference), else the reason."""
+    def check(self, position, rpy) -> str | None:
+        """None if the sample (position m, roll/pitch/yaw rad) is accepted and becomes the
+        reference; else the reason it was rejected."""
+        x, y, z = (float(v) for v in position)
         reason = None
-        if position[2] < self.min_z:
-            reason = f"z {position[2]:.3f} m is below the floor"
+        if z < self.min_z:
+            reason = f"z {z:.3f} m is below the floor"
         elif self._last is not None and self._rejected_in_row < self.relock_after:
-            jump = float(np.linalg.norm(position - self._last[0]))
-            turn = rotation_angle_between(self._last[1], rotation)
+            (x0, y0, z0), last_rpy = self._last
+            jump = math.sqrt((x - x0) ** 2 + (y - y0) ** 2 + (z - z0) ** 2)
+            turn = max(abs(wrap_angle(a - b)) for a, b in zip(rpy, last_rpy))
             if jump > self.max_jump:
                 reason = f"position jumped {jump:.3f} m"
             elif turn > self.max_rotation_jump:
                 reason = f"orientation jumped {math.degrees(turn):.1f} deg"
         if reason is None:
-            self._last = (position, rotation)
+            self._last = ((x, y, z), tuple(rpy))
             self._rejected_in_row = 0
         else:
             self._rejected_in_row += 1
@@ -234,10 +229,12 @@ class PoseEstimator:
     """Turns timestamped poses of the tracked point into the frame's body part (0-12).
 
     ``update(t, position, rotation)`` takes one measurement (position (3,) m in the world
-    frame, rotation (3, 3) body-to-world), or ``None`` for both when the tag was not seen.
-    Velocities and rates come from the Holoborodko differentiator on accepted samples
-    (angles unwrapped first), z goes through the low-pass; a missing or rejected sample
-    keeps the last estimate and is counted in :attr:`gaps` / :attr:`outliers`.
+    frame, rotation (3, 3) body-to-world), or ``None`` for both when the tag was not seen;
+    :meth:`update_rpy` takes (roll, pitch, yaw) instead of the matrix. Velocities and rates
+    come from the Holoborodko differentiator on accepted samples (angles unwrapped first),
+    z goes through the low-pass; a missing or rejected sample keeps the last estimate and is
+    counted in :attr:`gaps` / :attr:`outliers`. The first sample starts the estimator at
+    rest (as :meth:`reset` does). This runs every control step, so it works on plain floats.
     """
 
     def __init__(
@@ -250,53 +247,73 @@ class PoseEstimator:
         self.z_filter = LowPass(z_time_constant)
         self.outlier_filter = outlier_filter or OutlierFilter()
         self.body = np.zeros(13)
-        self.rpy = np.zeros(3)  # unwrapped (roll, pitch, yaw) of the last accepted sample
-        self.position = np.zeros(3)
+        self._rpy = (0.0, 0.0, 0.0)  # unwrapped (roll, pitch, yaw) of the last accepted sample
+        self._position = (0.0, 0.0, 0.0)
         self.gaps = 0
         self.outliers = 0
         self.last_rejection: str | None = None
+        self._started = False
+
+    @property
+    def rpy(self) -> np.ndarray:
+        """Unwrapped (roll, pitch, yaw) of the last accepted sample, rad."""
+        return np.array(self._rpy)
+
+    @property
+    def position(self) -> np.ndarray:
+        """Tracked-point position of the last accepted sample, m."""
+        return np.array(self._position)
 
     def reset(self, t: float, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
         """Start from a pose at rest; returns the body part."""
-        position = np.asarray(position, dtype=np.float64)
-        self.rpy = rpy_from_matrix(rotation)
-        self.position = position.copy()
-        self.outlier_filter.reset(position, np.asarray(rotation, dtype=np.float64))
-        self.differentiator.reset(t, np.concatenate([position, self.rpy]))
-        self.z_filter.reset(t, position[2])
+        return self.reset_rpy(t, position, rpy_tuple_from_matrix(rotation))
+
+    def reset_rpy(self, t: float, position, rpy) -> np.ndarray:
+        """:meth:`reset` with (roll, pitch, yaw) in rad instead of a rotation matrix."""
+        self._position = tuple(float(v) for v in position)
+        self._rpy = tuple(float(v) for v in rpy)
+        self.outlier_filter.reset(self._position, self._rpy)
+        self.differentiator.reset(t, self._position + self._rpy)
+        self.z_filter.reset(t, self._position[2])
         self.gaps = self.outliers = 0
         self.last_rejection = None
-        self._write(np.zeros(6), position[2])
+        self._started = True
+        self._write((0.0,) * 6, self._position[2])
         return self.body.copy()
 
     def update(self, t: float, position: np.ndarray | None, rotation: np.ndarray | None) -> np.ndarray:
         """Add one measurement (or None when missing); returns the body part (13,)."""
         if position is None or rotation is None:
+            return self.update_rpy(t, None, None)
+        return self.update_rpy(t, position, rpy_tuple_from_matrix(rotation))
+
+    def update_rpy(self, t: float, position, rpy) -> np.ndarray:
+        """:meth:`update` with (roll, pitch, yaw) in rad instead of a rotation matrix."""
+        if position is None or rpy is None:
             self.gaps += 1
             return self.body.copy()
-        position = np.asarray(position, dtype=np.float64)
-        rotation = np.asarray(rotation, dtype=np.float64)
-        reason = self.outlier_filter.check(position, rotation)
+        if not self._started:
+            return self.reset_rpy(t, position, rpy)
+        position = tuple(position.tolist() if isinstance(position, np.ndarray) else position)
+        rpy = tuple(rpy.tolist() if isinstance(rpy, np.ndarray) else rpy)
+        reason = self.outlier_filter.check(position, rpy)
         if reason is not None:
             self.outliers += 1
             self.last_rejection = reason
             return self.body.copy()
-        rpy = rpy_from_matrix(rotation)
         # unwrap each angle against the last accepted one, so rates never see a 2*pi jump
-        self.rpy = self.rpy + (rpy - self.rpy + math.pi) % (2 * math.pi) - math.pi
-        self.position = position
-        rates = self.differentiator.update(t, np.concatenate([position, self.rpy]))
-        z = self.z_filter.update(t, position[2])
-        self._write(rates, z)
+        self._rpy = tuple(last + wrap_angle(new - last) for new, last in zip(rpy, self._rpy))
+        self._position = position
+        rates = self.differentiator.update(t, position + self._rpy).tolist()
+        self._write(rates, self.z_filter.update(t, position[2]))
         return self.body.copy()
 
-    def _write(self, rates: np.ndarray, z: float) -> None:
-        b = self.body
-        b[robot.OBS_VELOCITY] = rates[:3]
-        b[robot.OBS_Z] = z
-        b[robot.OBS_SIN_RPY] = np.sin(self.rpy)
-        b[robot.OBS_COS_RPY] = np.cos(self.rpy)
-        b[robot.OBS_RPY_RATE] = rates[3:]
+    def _write(self, rates, z: float) -> None:
+        r, p, y = self._rpy
+        self.body = np.array(
+            [rates[0], rates[1], rates[2], z, math.sin(r), math.sin(p), math.sin(y),
+             math.cos(r), math.cos(p), math.cos(y), rates[3], rates[4], rates[5]]
+        )
 
 
 def body_from_truth(position: np.ndarray, rotation: np.ndarray, velocity: np.ndarray, rpy_rate: np.ndarray) -> np.ndarray:
@@ -313,11 +330,7 @@ def body_from_truth(position: np.ndarray, rotation: np.ndarray, velocity: np.nda
 
 def build_frame(body: np.ndarray, joint_pos: np.ndarray, joint_vel: np.ndarray) -> np.ndarray:
     """The 29-value observation frame: body part (13,), joint angles (8,), joint speeds (8,)."""
-    frame = np.empty(robot.OBS_FRAME_SIZE)
-    frame[robot.OBS_BODY] = body
-    frame[robot.OBS_JOINT_POS] = joint_pos
-    frame[robot.OBS_JOINT_VEL] = joint_vel
-    return frame
+    return np.concatenate((body, joint_pos, joint_vel))
 
 
 def yaw_of_frame(frame: np.ndarray) -> float:

@@ -94,6 +94,8 @@ def clip_action(action: np.ndarray) -> tuple[np.ndarray, int]:
     Raises ValueError for a wrong shape or a non-finite value, naming what was given.
     """
     a = np.asarray(action, dtype=np.float64)
+    if a.shape == (NUM_JOINTS,) and -1.0 <= a.min() and a.max() <= 1.0:  # the common case, fast
+        return a.copy(), 0
     if a.shape != (NUM_JOINTS,):
         raise ValueError(
             f"action must have shape ({NUM_JOINTS},), one value per joint in the order "

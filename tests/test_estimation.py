@@ -97,14 +97,19 @@ def test_low_pass_step_response():
 
 def test_outlier_filter_rejects_jumps_and_floor_and_relocks():
     f = E.OutlierFilter(relock_after=3)
-    f.reset(np.zeros(3), np.eye(3))
-    assert f.check(np.array([0.01, 0, 0]), np.eye(3)) is None
-    assert "jumped 0.3" in f.check(np.array([0.31, 0, 0]), np.eye(3))
-    assert "below the floor" in f.check(np.array([0, 0, -0.2]), np.eye(3))
-    assert "orientation jumped 30.0" in f.check(np.zeros(3), E.matrix_from_rpy(0, 0, math.radians(30)))
+    f.reset(np.zeros(3), np.zeros(3))
+    assert f.check(np.array([0.01, 0, 0]), np.zeros(3)) is None
+    assert "jumped 0.3" in f.check(np.array([0.31, 0, 0]), np.zeros(3))
+    assert "below the floor" in f.check(np.array([0, 0, -0.2]), np.zeros(3))
+    assert "orientation jumped 30.0" in f.check(np.zeros(3), np.array([0, 0, math.radians(30)]))
+    # a turn through the +-pi wrap is a small turn, not a jump
+    f.reset(np.zeros(3), np.array([0, 0, math.pi - 0.05]))
+    assert f.check(np.zeros(3), np.array([0, 0, -math.pi + 0.05])) is None
+    for _ in range(3):
+        assert f.check(np.array([0.5, 0, 0]), np.zeros(3)) is not None
     # after 3 rejections in a row the next sample re-locks the filter
-    assert f.check(np.array([0.5, 0, 0]), np.eye(3)) is None
-    assert f.rejected == 3
+    assert f.check(np.array([0.5, 0, 0]), np.zeros(3)) is None
+    assert f.rejected == 3  # counted since the last reset
 
 
 def test_pose_estimator_gaps_outliers_and_yaw_unwrap():
