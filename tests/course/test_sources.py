@@ -66,8 +66,9 @@ def _code(nb) -> list[str]:
     return [tm.transform_cell(c.source) for c in nb.cells if c.cell_type == "code"]
 
 
-def _resolve(module_name: str, chain: list[str]) -> str | None:
-    """Walk ``module.a.b.c``; return an error text at the first name that does not exist."""
+def _lookup(module_name: str, chain: list[str]):
+    """Walk ``module.a.b.c``: (object or None, error text or None). Stops past a function or
+    value (further attributes are on runtime objects)."""
     obj = importlib.import_module(module_name)
     path = module_name
     for name in chain:
@@ -77,13 +78,57 @@ def _resolve(module_name: str, chain: list[str]) -> str | None:
             try:
                 obj = importlib.import_module(f"{obj.__name__}.{name}")
             except ModuleNotFoundError:
-                return f"{path}.{name} does not exist"
+                return None, f"{path}.{name} does not exist"
         else:
-            return f"{path}.{name} does not exist"
+            return None, f"{path}.{name} does not exist"
         path = f"{path}.{name}"
         if not (inspect.ismodule(obj) or inspect.isclass(obj)):
-            break  # past a function or value: further attributes are on runtime objects
-    return None
+            return obj, None
+    return obj, None
+
+
+def _resolve(module_name: str, chain: list[str]) -> str | None:
+    return _lookup(module_name, chain)[1]
+
+
+def _call_problems(source: str) -> list[str]:
+    """Calls of library functions and classes with keywords they do not take, or too many
+    positional arguments."""
+    tree = ast.parse(source)
+    aliases = {}
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.module and node.module.split(".")[0] == "realant_edu":
+            for a in node.names:
+                aliases[a.asname or a.name] = (node.module, [a.name])
+        elif isinstance(node, ast.Import):
+            for a in node.names:
+                if a.name.split(".")[0] == "realant_edu":
+                    aliases[a.asname or a.name.split(".")[0]] = (a.name if a.asname else "realant_edu", [])
+    problems = []
+    for node in ast.walk(tree):
+        if not isinstance(node, ast.Call):
+            continue
+        chain, base = [], node.func
+        while isinstance(base, ast.Attribute):
+            chain.append(base.attr)
+            base = base.value
+        if not (isinstance(base, ast.Name) and base.id in aliases):
+            continue
+        module, prefix = aliases[base.id]
+        obj, err = _lookup(module, prefix + chain[::-1])
+        if err or obj is None or not callable(obj) or inspect.ismodule(obj):
+            continue
+        try:
+            sig = inspect.signature(obj)
+        except (TypeError, ValueError):
+            continue
+        if any(isinstance(a, ast.Starred) for a in node.args) or any(k.arg is None for k in node.keywords):
+            continue
+        try:
+            sig.bind_partial(*[None] * len(node.args), **{k.arg: None for k in node.keywords})
+        except TypeError as e:
+            problems.append(f"{ast.unparse(node.func)}(...): {e}")
+    return problems
 
 
 def library_uses(source: str) -> list[tuple[str, list[str]]]:
@@ -133,3 +178,32 @@ def test_notebook_calls_only_what_the_library_has(path):
             if err:
                 problems.append(err)
     assert not problems, f"{path.name} calls what realant_edu does not have: {sorted(set(problems))}"
+    bad_calls = [p for code in _code(nb) for p in _call_problems(code)]
+    assert not bad_calls, f"{path.name} calls library functions with arguments they do not take: {bad_calls}"
+
+
+def test_call_checker_finds_wrong_arguments():
+    code = ("from realant_edu import robot\nfrom realant_edu.rl.train import TrainConfig\n"
+            "robot.leg_points(1, 2)\nTrainConfig(algo='td3', nope=1)\nrobot.standing_height(0.5)\n")
+    problems = _call_problems(code)
+    assert len(problems) == 2 and "leg_points" in problems[0] and "nope" in problems[1]
+
+
+def test_course_build_check_command(capsys):
+    from realant_edu.cli import main
+
+    assert main(["course", "build", "--check"]) == 0
+    assert "match their sources" in capsys.readouterr().out
+
+
+def test_course_open_names_jupyterlab_on_the_notebooks(monkeypatch):
+    import subprocess
+
+    from realant_edu.cli import main
+
+    calls = []
+    monkeypatch.setattr(subprocess, "call", lambda cmd, env: calls.append(cmd) or 0)
+    assert main(["course", "open", "--no-browser", "--port", "8899"]) == 0
+    cmd = calls[0]
+    assert cmd[1:3] == ["-m", "jupyterlab"] and f"--ServerApp.root_dir={NOTEBOOKS}" in cmd
+    assert "--ServerApp.port=8899" in cmd and "--no-browser" in cmd
