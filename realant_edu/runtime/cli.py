@@ -99,9 +99,9 @@ def run(args) -> int:
         from realant_edu.runtime.supervisor import Supervisor
         from realant_edu.runtime.transport import addresses_from_args
 
-        if not args.virtual and args.camera is None:
-            print("realant robot up: the real robot needs --camera (webcam index) with --port; or use --virtual",
-                  file=sys.stderr)
+        if not args.virtual and (args.camera is None or args.camera_calibration is None):
+            print("realant robot up: the real robot needs --camera (webcam index) and --camera-calibration (from "
+                  "`realant camera`) with --port; or use --virtual", file=sys.stderr)
             return 2
         sup = Supervisor(addresses_from_args(args), args.virtual, args.port, args.camera, args.log_dir, args.keys,
                          args.calibration, args.camera_calibration)

@@ -90,6 +90,9 @@ def run(addresses: Addresses, virtual: bool, camera_index: int = 0, calibration:
     pub = open_socket(ctx, zmq.PUB, addresses.pose_pub, bind=True, security=security)
     beat = Heartbeat(pub, "pose")
     counters = {"frames": 0, "found": 0, "fps": 0.0, "last_reason": ""}
+    if not virtual and not calibration:
+        raise SystemExit("pose process: a real camera needs its calibration, --calibration FILE (make one with "
+                         "`realant camera`); the virtual robot's camera is ideal and needs none")
     cal = CameraCalibration.load(calibration) if calibration else CameraCalibration.ideal()
     cap = scene = None
     try:

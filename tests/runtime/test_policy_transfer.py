@@ -17,7 +17,7 @@ def _request(agent, **over):
     return req
 
 
-@pytest.mark.parametrize("algo", ["td3", "sac"])
+@pytest.mark.parametrize("algo", ["td3", "sac", "redq"])
 def test_the_server_policy_matches_the_learner(algo):
     from realant_edu.rl.train import make_agent
 
