@@ -71,9 +71,6 @@ def test_a_simulated_walk_matches_mujoco(backend):
     backend.reset("lying", np.zeros(R.NUM_JOINTS), rng)
     worst = 0.0
     for _ in range(30):
-        backend.step(R.action_to_joint_targets(rng.uniform(-1, 1, R.NUM_JOINTS)))
-        # after mj_step, MuJoCo's x* arrays still hold the kinematics of the last substep's
-        # start (5 ms old) while qpos is new: recompute them before comparing
-        mujoco.mj_forward(backend.model, backend.data)
-        worst = max(worst, _check(backend, RobotPose.from_measurement(backend.measure())))
+        m = backend.step(R.action_to_joint_targets(rng.uniform(-1, 1, R.NUM_JOINTS)))
+        worst = max(worst, _check(backend, RobotPose.from_measurement(m)))  # the step's own measurement
     assert worst < TOL
