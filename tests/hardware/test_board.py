@@ -70,11 +70,12 @@ def test_watchdog_holds_then_relaxes_when_the_host_goes_silent(vboard, driver):
     drive(driver, np.full(8, 10 * DEG), 0.3)
     driver.set_targets(np.full(8, 10 * DEG))
     silent_from = time.monotonic()  # the last set-point left just now
-    t = until(driver, lambda t: t.watchdog != "following")  # silent for 0.5 s: holding
-    assert t.watchdog == "hold" and t.torque_on
-    t = until(driver, lambda t: t.watchdog != "hold")  # silent for 1 s: relaxed
-    assert t.watchdog == "relaxed" and not t.torque_on
-    assert time.monotonic() - silent_from >= 1.0  # not before the relax time
+    t = until(driver, lambda t: t.watchdog == "relaxed")
+    assert not t.torque_on
+    hold, relax = [e for e in driver.events if e.name.startswith("watchdog")]
+    assert hold.name == "watchdog hold" and relax.name == "watchdog relax"
+    assert 0.5 <= hold.host_time - silent_from < relax.host_time - silent_from  # held first, after 0.5 s
+    assert relax.host_time - silent_from >= 1.0 and relax.value >= 1000  # relaxed after 1 s (board: ms)
     assert all(s.get("torque_enable") == 0 for s in vboard.robot.servos)
     assert [e.name for e in driver.events if e.name.startswith("watchdog")] == ["watchdog hold", "watchdog relax"]
     assert driver.event_count == len(driver.events)
