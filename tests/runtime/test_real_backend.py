@@ -115,3 +115,26 @@ def test_silence_from_the_control_process_aborts_within_the_timeout(wire):
     assert time.monotonic() - t0 < 5.0
     time.sleep(0.1)
     assert w.commands[-1]["kind"] == "relax"
+
+
+def test_a_real_board_prompts_a_person_with_the_servos_relaxed():
+    a = Addresses.free_loopback()
+    w = Wire(a)
+    w.start()
+    asked = []
+
+    def prompt(text):
+        asked.append((text, w.commands[-1]["kind"] if w.commands else None))
+
+    env = RealAntEnv(task="sleep", backend="real", max_episode_steps=5,
+                     backend_kwargs=dict(addresses=a, reset_mode="auto", prompt=prompt, hold_time=0.2,
+                                         connect_timeout=5.0))
+    try:
+        env.reset(seed=0)
+        [(text, last_command)] = asked
+        assert "standing on its feet" in text and last_command == "relax", "the person moves a limp robot"
+        assert w.commands[-1]["kind"] == "setpoint", "then the start pose is held"
+        np.testing.assert_allclose(w.commands[-1]["joint_target"], robot.standing_joint_angles(), atol=0.05)
+    finally:
+        env.close()
+        w.close()
