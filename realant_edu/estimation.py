@@ -174,43 +174,45 @@ class LowPass:
 
 @dataclass
 class OutlierFilter:
-    """Rejects pose samples that cannot be the robot: below the floor, or jumping too far
-    from the last accepted pose in one sample. After ``relock_after`` rejections in a row
-    the next sample is accepted, so a filter never stays locked on an old pose.
+    """Rejects pose samples that cannot be the robot: below the floor, or moving faster than
+    a 0.7 kg robot can since the last accepted pose. Limits are rates, so the same filter
+    suits a 20 Hz sim and a 60 fps camera. After ``relock_after`` rejections in a row the next
+    sample is accepted, so a filter never stays locked on an old pose.
     """
 
     min_z: float = -0.05  # m, a tracked point this far under the floor is a bad detection
-    max_jump: float = 0.15  # m between consecutive accepted samples
-    max_rotation_jump: float = math.radians(20)  # rad, in roll, pitch or yaw between accepted samples
+    max_speed: float = 3.0  # m/s between accepted samples (0.15 m in one 20 Hz step)
+    max_angular_rate: float = 20.0  # rad/s in roll, pitch or yaw between accepted samples
     relock_after: int = 5
 
     def __post_init__(self) -> None:
-        self._last: tuple[tuple[float, ...], tuple[float, ...]] | None = None
+        self._last: tuple[float, tuple[float, ...], tuple[float, ...]] | None = None
         self._rejected_in_row = 0
         self.rejected = 0
 
-    def reset(self, position, rpy) -> None:
-        self._last = (tuple(position), tuple(rpy))
+    def reset(self, t: float, position, rpy) -> None:
+        self._last = (float(t), tuple(position), tuple(rpy))
         self._rejected_in_row = 0
         self.rejected = 0
 
-    def check(self, position, rpy) -> str | None:
-        """None if the sample (position m, roll/pitch/yaw rad) is accepted and becomes the
-        reference; else the reason it was rejected."""
+    def check(self, t: float, position, rpy) -> str | None:
+        """None if the sample (time s, position m, roll/pitch/yaw rad) is accepted and becomes
+        the reference; else the reason it was rejected."""
         x, y, z = (float(v) for v in position)
         reason = None
         if z < self.min_z:
             reason = f"z {z:.3f} m is below the floor"
         elif self._last is not None and self._rejected_in_row < self.relock_after:
-            (x0, y0, z0), last_rpy = self._last
-            jump = math.sqrt((x - x0) ** 2 + (y - y0) ** 2 + (z - z0) ** 2)
-            turn = max(abs(wrap_angle(a - b)) for a, b in zip(rpy, last_rpy))
-            if jump > self.max_jump:
-                reason = f"position jumped {jump:.3f} m"
-            elif turn > self.max_rotation_jump:
-                reason = f"orientation jumped {math.degrees(turn):.1f} deg"
+            t0, (x0, y0, z0), last_rpy = self._last
+            dt = max(float(t) - t0, 1e-3)
+            speed = math.sqrt((x - x0) ** 2 + (y - y0) ** 2 + (z - z0) ** 2) / dt
+            rate = max(abs(wrap_angle(a - b)) for a, b in zip(rpy, last_rpy)) / dt
+            if speed > self.max_speed:
+                reason = f"position jumped {speed * dt:.3f} m in {dt:.3f} s"
+            elif rate > self.max_angular_rate:
+                reason = f"orientation jumped {math.degrees(rate * dt):.1f} deg in {dt:.3f} s"
         if reason is None:
-            self._last = ((x, y, z), tuple(rpy))
+            self._last = (float(t), (x, y, z), tuple(rpy))
             self._rejected_in_row = 0
         else:
             self._rejected_in_row += 1
@@ -272,7 +274,7 @@ class PoseEstimator:
         """:meth:`reset` with (roll, pitch, yaw) in rad instead of a rotation matrix."""
         self._position = tuple(float(v) for v in position)
         self._rpy = tuple(float(v) for v in rpy)
-        self.outlier_filter.reset(self._position, self._rpy)
+        self.outlier_filter.reset(t, self._position, self._rpy)
         self.differentiator.reset(t, self._position + self._rpy)
         self.z_filter.reset(t, self._position[2])
         self.gaps = self.outliers = 0
@@ -296,7 +298,7 @@ class PoseEstimator:
             return self.reset_rpy(t, position, rpy)
         position = tuple(position.tolist() if isinstance(position, np.ndarray) else position)
         rpy = tuple(rpy.tolist() if isinstance(rpy, np.ndarray) else rpy)
-        reason = self.outlier_filter.check(position, rpy)
+        reason = self.outlier_filter.check(t, position, rpy)
         if reason is not None:
             self.outliers += 1
             self.last_rejection = reason

@@ -96,19 +96,26 @@ def test_low_pass_step_response():
 
 
 def test_outlier_filter_rejects_jumps_and_floor_and_relocks():
+    dt = robot.CONTROL_DT
     f = E.OutlierFilter(relock_after=3)
-    f.reset(np.zeros(3), np.zeros(3))
-    assert f.check(np.array([0.01, 0, 0]), np.zeros(3)) is None
-    assert "jumped 0.3" in f.check(np.array([0.31, 0, 0]), np.zeros(3))
-    assert "below the floor" in f.check(np.array([0, 0, -0.2]), np.zeros(3))
-    assert "orientation jumped 30.0" in f.check(np.zeros(3), np.array([0, 0, math.radians(30)]))
+    f.reset(0.0, np.zeros(3), np.zeros(3))
+    assert f.check(dt, np.array([0.01, 0, 0]), np.zeros(3)) is None
+    assert "jumped 0.300 m in 0.050 s" in f.check(2 * dt, np.array([0.31, 0, 0]), np.zeros(3))
+    assert "below the floor" in f.check(2 * dt, np.array([0, 0, -0.2]), np.zeros(3))
+    assert "orientation jumped 60.0 deg" in f.check(2 * dt, np.zeros(3), np.array([0, 0, math.radians(60)]))
+    # limits are rates: the same 0.3 m is plausible over half a second
+    f.reset(0.0, np.zeros(3), np.zeros(3))
+    assert f.check(0.5, np.array([0.3, 0, 0]), np.zeros(3)) is None
+    # a fast spin (7 rad/s: 20 deg a step) is the robot, not an outlier
+    f.reset(0.0, np.zeros(3), np.zeros(3))
+    assert f.check(dt, np.zeros(3), np.array([0, 0, 7 * dt])) is None
     # a turn through the +-pi wrap is a small turn, not a jump
-    f.reset(np.zeros(3), np.array([0, 0, math.pi - 0.05]))
-    assert f.check(np.zeros(3), np.array([0, 0, -math.pi + 0.05])) is None
-    for _ in range(3):
-        assert f.check(np.array([0.5, 0, 0]), np.zeros(3)) is not None
+    f.reset(0.0, np.zeros(3), np.array([0, 0, math.pi - 0.05]))
+    assert f.check(dt, np.zeros(3), np.array([0, 0, -math.pi + 0.05])) is None
+    for k in range(3):
+        assert f.check((2 + k) * dt, np.array([0.5, 0, 0]), np.zeros(3)) is not None
     # after 3 rejections in a row the next sample re-locks the filter
-    assert f.check(np.array([0.5, 0, 0]), np.zeros(3)) is None
+    assert f.check(5 * dt, np.array([0.5, 0, 0]), np.zeros(3)) is None
     assert f.rejected == 3  # counted since the last reset
 
 
