@@ -147,6 +147,19 @@ int main() {
   ack = last_of(fs, ACK);
   CHECK(ack && ack->payload[0] == CONFIG && ack->payload[2] == ACK_BAD_PAYLOAD);
 
+  // A good CONFIG is applied: new safe ranges written to the servos' angle limits, clamping follows them.
+  c = default_config();
+  c.min_units[1] = 450; c.max_units[1] = 600;
+  for (int k = 0; k < NUM_SERVOS; ++k) { cp[5 * k] = c.servo_id[k]; put16(cp + 5 * k + 1, c.min_units[k]); put16(cp + 5 * k + 3, c.max_units[k]); }
+  host_servos[3].answering = true;
+  host_send(CONFIG, 7, cp, CONFIG_SIZE);
+  run_until(1230000);
+  fs = sent_frames();
+  ack = last_of(fs, ACK);
+  CHECK(ack && ack->payload[0] == CONFIG && ack->payload[2] == ACK_OK);
+  CHECK(reg16(2, 6) == 450 && reg16(2, 8) == 600);
+  CHECK(core.host_configured && (core.board_flags() & BOARD_HOST_CONFIGURED));
+
   if (failures) { printf("%d failures\n", failures); return 1; }
   printf("all firmware tests passed\n");
   return 0;
