@@ -85,7 +85,9 @@ class VirtualRobot:
             m.actuator_gainprm[:, 0], m.actuator_biasprm[:, :3] = self._gain, self._bias
             m.actuator_forcerange[:] = self._forcerange
             self._drive = [None] * robot.NUM_JOINTS
+            t = self.time
             self.sim.reset(start, joint_angles, rng)  # settles with the servos on, as the sim does
+            self.sim.data.time = t  # the simulation's clock runs on with the board's
             goals = self.mounting.angles_to_units(joint_angles)
             for servo, g in zip(self.servos, goals):
                 servo.set("goal_position", int(g))
@@ -224,11 +226,9 @@ class _PtyRunner:
                 if self._stop.is_set():
                     break
             with self.robot.lock:
-                t = self.now()
-                if t - self.robot.time > MAX_CATCH_UP:  # keep the board clock and the sim together
-                    self._t0 += t - self.robot.time - MAX_CATCH_UP
-                    t = self.now()
-                out = self._serve(data, t)
+                # The board's clock is wall time, as micros() on the board: it never waits for the
+                # simulation. If the simulation falls behind (a starved CPU), it skips ahead.
+                out = self._serve(data, self.now())
             if out:
                 self._write(out)
 
