@@ -22,7 +22,6 @@ from realant_edu import robot
 from realant_edu.runtime import messages
 from realant_edu.runtime.client import RemoteCollector
 from realant_edu.runtime.episode_log import EpisodeRecord
-from realant_edu.runtime.real_backend import RobotFault
 from realant_edu.runtime.supervisor import Supervisor
 from realant_edu.runtime.transport import Addresses, Receiver, open_socket
 
@@ -209,74 +208,89 @@ def test_td3_run_survives_a_killed_client_and_keeps_its_step_period(virtual_robo
     wait_for("servos relaxed after the run", lambda: virtual_robot.servos_with_torque(since=done) == 0, 5)
 
 
-def _collect_in_background(a: Addresses, run: str, steps: int):
+def _train_in_background(virtual_robot, run_dir: Path):
+    """A small TD3 run (3 episodes) in a thread of this process, collecting through the server."""
+    from realant_edu.runtime.client import train
+
     out: dict = {}
-    c = RemoteCollector(a.rollout_rep, "stand", run=run, steps=steps, retries=0)
 
     def go():
         try:
-            out["episode"] = c.collect_episode(None, seed=7)
+            out["run"] = train(str(run_dir), virtual_robot.a.rollout_rep, task="stand", algo="td3", episodes=3,
+                               random_episodes=2, steps=STEPS, updates_per_episode=2, threads=1, progress=False,
+                               agent_overrides={"hidden": (16,), "batch_size": 16}, retries=40, retry_wait=1.0)
         except Exception as e:  # noqa: BLE001 - the test inspects it
             out["error"] = e
-        finally:
-            c.close()
 
     t = threading.Thread(target=go, daemon=True)
     t.start()
     return t, out
 
 
-def _mid_episode(virtual_robot, after: float = 1.5) -> None:
-    wait_for("the episode's hold (torque on)", lambda: virtual_robot.monitor.torque_on() is True, 60, every=0.02)
-    time.sleep(after)
+def _mid_second_episode(virtual_robot, run_dir: Path) -> None:
+    m = virtual_robot.monitor
+    wait_for("the first episode", lambda: len(_rows(run_dir / "metrics.csv")) >= 1, 180)
+    wait_for("the servos relaxed between episodes", lambda: m.torque_on() is False, 60, every=0.02)
+    wait_for("the second episode's hold (torque on)", lambda: m.torque_on() is True, 60, every=0.02)
+    time.sleep(1.2)  # the hold is 0.5 s, the episode 2 s
 
 
-def test_pose_process_killed_mid_episode(virtual_robot):
+def _check_run_intact(virtual_robot, run_dir: Path, t, out, reason: str) -> None:
+    from realant_edu.rl.buffer import ReplayBuffer
+
+    aborted = wait_for("the aborted episode's log", lambda: [r for r in virtual_robot.logs_of(run_dir.name)
+                                                             if r.health["aborted"]], 30)
+    log = aborted[-1]
+    assert reason in log.health["aborted"] and 0 < log.steps < STEPS, log.health
+    assert len(log["step_time"]) == log.steps + 1, "what was measured before the fault is kept"
+    done = json.loads((run_dir / "checkpoint.json").read_text())["loop"]["episodes_done"]
+    size = ReplayBuffer.load(run_dir / "replay.npz").size
+    assert done >= 1 and size == done * STEPS, f"the buffer on disk is intact: {size} rows for {done} episodes"
+    return log
+
+
+def _finish(virtual_robot, run_dir: Path, t, out) -> None:
+    from realant_edu.rl.buffer import ReplayBuffer
+
+    t.join(300)
+    assert "error" not in out and "run" in out, out
+    assert len(_rows(run_dir / "metrics.csv")) == 3
+    assert ReplayBuffer.load(run_dir / "replay.npz").size == 3 * STEPS
+    logs = virtual_robot.logs_of(run_dir.name)
+    assert len([r for r in logs if not r.health["aborted"]]) == 3 and len(logs) >= 4
+    done = time.monotonic()
+    wait_for("servos relaxed", lambda: virtual_robot.servos_with_torque(since=done) == 0, 5)
+
+
+def test_pose_process_killed_mid_episode(virtual_robot, tmp_path):
     virtual_robot.ready()
-    t, out = _collect_in_background(virtual_robot.a, "pose-killed", 100)
-    _mid_episode(virtual_robot)
+    run_dir = tmp_path / "pose-killed"
+    t, out = _train_in_background(virtual_robot, run_dir)
+    _mid_second_episode(virtual_robot, run_dir)
     killed = time.monotonic()
     virtual_robot.kill("pose")
-    t.join(30)
-    assert isinstance(out.get("error"), RobotFault) and "pose" in str(out["error"])
-    wait_for("torque off after the fault", lambda: virtual_robot.servos_with_torque(since=killed + 1.0) == 0, 5)
-    [log] = virtual_robot.logs_of("pose-killed")
-    assert "no pose" in log.health["aborted"] and 0 < log.steps < 100
-    assert log["pose_found"].any() and len(log["step_time"]) == log.steps + 1, "what was measured is kept"
+    wait_for("torque off after the fault", lambda: virtual_robot.servos_with_torque(since=killed + 1.0) == 0, 10)
+    _check_run_intact(virtual_robot, run_dir, t, out, "no pose")
     virtual_robot.sup.restart("pose")
-    virtual_robot.ready()
-    c = RemoteCollector(virtual_robot.a.rollout_rep, "stand", run="pose-back", steps=20, retries=5, retry_wait=1)
-    try:
-        assert len(c.collect_episode(None, seed=8)) == 20
-    finally:
-        c.close()
+    _finish(virtual_robot, run_dir, t, out)
 
 
-def test_control_process_killed_mid_episode(virtual_robot):
+def test_control_process_killed_mid_episode(virtual_robot, tmp_path):
     virtual_robot.ready()
-    t, out = _collect_in_background(virtual_robot.a, "control-killed", 100)
-    _mid_episode(virtual_robot)
-    virtual_robot.kill("control")
-    t.join(30)
-    if not isinstance(out.get("error"), RobotFault):
-        tl = [(round(r, 2), b["torque_on"], b["command_seq"]) for r, b in virtual_robot.monitor.telemetry[-200:]]
-        print("TIMELINE", tl, virtual_robot.monitor.faults)
-    assert isinstance(out.get("error"), RobotFault) and "telemetry" in str(out["error"])
-    [log] = virtual_robot.logs_of("control-killed")
-    assert "no telemetry" in log.health["aborted"] and log["telemetry_torque_on"][-1]
+    run_dir = tmp_path / "control-killed"
+    t, out = _train_in_background(virtual_robot, run_dir)
+    _mid_second_episode(virtual_robot, run_dir)
     killed = time.monotonic()
+    virtual_robot.kill("control")
     wait_for("the board's own watchdog to relax the servos", lambda: virtual_robot.servos_with_torque(since=killed) == 0, 10)
+    log = _check_run_intact(virtual_robot, run_dir, t, out, "no telemetry")
+    assert log["telemetry_torque_on"][-1], "torque was on when the control process died"
     restarted = time.monotonic()
     virtual_robot.sup.restart("control")
     first = wait_for("telemetry from the new control process",
                      lambda: virtual_robot.monitor.telemetry_since(restarted), 120)[0]
     assert first["torque_on"] is False
-    virtual_robot.ready()
-    c = RemoteCollector(virtual_robot.a.rollout_rep, "stand", run="control-back", steps=20, retries=5, retry_wait=1)
-    try:
-        assert len(c.collect_episode(None, seed=9)) == 20
-    finally:
-        c.close()
+    _finish(virtual_robot, run_dir, t, out)
 
 
 def test_bad_messages_on_every_socket_are_refused_and_nothing_crashes(virtual_robot):
@@ -308,7 +322,8 @@ def test_bad_messages_on_every_socket_are_refused_and_nothing_crashes(virtual_ro
         assert reply["ok"] is False and "must be a map" in reply["detail"]
         wait_for("the control process to count 4 rejected commands",
                  lambda: virtual_robot.monitor.status["control"]["counters"].get("rejected", 0) >= 4, 10)
-        assert virtual_robot.monitor.status["virtual"]["counters"]["rejected"] >= 1
+        wait_for("the virtual world to count the rejected request",
+                 lambda: virtual_robot.monitor.status["virtual"]["counters"]["rejected"] >= 1, 10)
         pub.close()
         rep.close()
     finally:
