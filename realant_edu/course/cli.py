@@ -20,6 +20,8 @@ def _open(args: argparse.Namespace) -> int:
         cmd.append("--no-browser")
     if args.ip:
         cmd.append(f"--ServerApp.ip={args.ip}")
+    if hasattr(os, "geteuid") and os.geteuid() == 0:
+        cmd.append("--allow-root")  # containers and CI machines often run as root
     env = dict(os.environ)
     env.setdefault("MUJOCO_GL", "egl")
     print(f"starting JupyterLab on {folder} (stop it with Ctrl-C)")

@@ -83,7 +83,8 @@ def lab(tmp_path):
                JUPYTER_CONFIG_DIR=str(tmp_path / "config"), MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
     proc = subprocess.Popen(
         [sys.executable, "-m", "jupyterlab", "--no-browser", f"--ServerApp.port={port}", "--ServerApp.ip=127.0.0.1",
-         f"--IdentityProvider.token={token}", f"--ServerApp.root_dir={folder}", "--ServerApp.port_retries=0"],
+         f"--IdentityProvider.token={token}", f"--ServerApp.root_dir={folder}", "--ServerApp.port_retries=0"]
+        + (["--allow-root"] if hasattr(os, "geteuid") and os.geteuid() == 0 else []),
         env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     base = f"http://127.0.0.1:{port}"
     try:
@@ -117,7 +118,8 @@ def test_jupyterlab_shows_a_lesson_with_its_meshcat_replay(lab, tmp_path):
 
     img = np.asarray(Image.open(shot).convert("RGB")).astype(np.int16)
     assert img.std() > 10, "the JupyterLab page is blank"
-    for part, least in (("leg", 0.0005), ("plate", 0.0005)):
-        share = _hue_share(img, COLORS[part])
+    page = img[100:]  # below JupyterLab's menu and toolbar (its orange logo would pass for a leg)
+    for part, least in (("leg", 0.0005), ("plate", 0.0005)):  # about 0.0015 each when the robot shows
+        share = _hue_share(page, COLORS[part])
         assert share > least, (f"the robot's {part} colour covers only {100 * share:.3f}% of the JupyterLab page: "
                                f"the meshcat replay did not render (screenshot {shot})")
