@@ -101,7 +101,7 @@ def short_run(name, task="stand", seed=0, agent=None, **env_settings):
 
 # %%
 latency_runs = {}
-for latency in (0, 2, 4):
+for latency in ((0, 4) if fast_mode() else (0, 2, 4)):
     path, result = short_run(f"latency{latency}", latency_steps=latency)
     latency_runs[f"latency {latency} steps"] = [path / "metrics.csv"]
 learning_curves(latency_runs, x="episode", title="TD3 on stand, by pose latency")
@@ -116,7 +116,7 @@ plt.show()
 
 # %%
 noise_runs = {}
-for sigma in (0.0, 0.01, 0.03):
+for sigma in ((0.0, 0.03) if fast_mode() else (0.0, 0.01, 0.03)):
     path, result = short_run(f"noise{sigma}", xyz_noise=sigma, rpy_noise=sigma)
     noise_runs[f"noise sigma {sigma}"] = [path / "metrics.csv"]
 learning_curves(noise_runs, x="episode", title="TD3 on stand, by pose noise")
@@ -146,7 +146,7 @@ plt.show()
 # %%
 params = gait.GaitParams(ankle_lag=-90.0, frequency=1.0)
 seconds = 2.0 if fast_mode() else 10.0
-frictions = (0.3, 0.5, 0.8, 1.2)
+frictions = (0.3, 1.2) if fast_mode() else (0.3, 0.5, 0.8, 1.2)
 speeds = []
 for mu in frictions:
     sim = gait.make_sim("mujoco", friction=mu)
