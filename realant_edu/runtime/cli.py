@@ -1,7 +1,8 @@
 """``realant robot``: run the real or virtual robot's processes, train through them, manage keys.
 
     realant robot up --virtual                         # virtual board + synthetic camera, all on loopback
-    realant robot up --port /dev/ttyACM0 --camera 0    # the real robot
+    realant robot up --port /dev/ttyACM0 --camera 0 --camera-calibration cam.yaml   # the real robot
+    realant robot up --virtual --rollout-rep tcp://robot-laptop:5555 --keys keys/  # a trainer elsewhere
     realant robot train --run runs/stand1 --task stand --server tcp://robot-laptop:5555 --keys keys/
     realant robot train --run runs/stand1 --resume
     realant robot status                               # ask the rollout server how it is

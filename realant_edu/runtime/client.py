@@ -62,7 +62,9 @@ class RemoteCollector:
         import gymnasium as gym
 
         self.address, self.task, self.run, self.steps, self.reset = address, task, run, int(steps), reset
-        self.timeout = timeout if timeout is not None else self.steps * robot.CONTROL_DT + 120.0
+        # a person repositioning a real robot may take minutes; anything else answers within two
+        wait = 600.0 if reset in ("prompt", "auto") else 120.0
+        self.timeout = timeout if timeout is not None else self.steps * robot.CONTROL_DT + wait
         self.retries, self.retry_wait = int(retries), float(retry_wait)
         self.episode = int(first_episode)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (robot.OBS_SIZE,), np.float32)
