@@ -91,11 +91,27 @@ def check_mujoco() -> Finding:
 
 
 def check_realant_model() -> Finding:
+    """Build the RealAnt MuJoCo model from the robot spec and let it lie on the floor."""
     try:
-        importlib.import_module("realant_edu.sim.mujoco_backend")
+        from realant_edu.sim.mujoco_backend import MujocoBackend
     except ModuleNotFoundError as e:
         return Finding("realant model", MISSING, f"the MuJoCo RealAnt backend is not available ({e.name})", False)
-    return Finding("realant model", OK, "realant_edu.sim.mujoco_backend imports", False)
+    import numpy as np
+
+    from realant_edu import robot
+
+    sim = MujocoBackend()
+    try:
+        m = sim.reset("lying", np.zeros(robot.NUM_JOINTS), np.random.default_rng(0))
+        for _ in range(5):
+            m = sim.step(np.zeros(robot.NUM_JOINTS))
+    finally:
+        sim.close()
+    z = float(m.position[2])
+    if abs(z - robot.LYING_HEIGHT) > 0.01:
+        return Finding("realant model", FAIL, f"lying, the tag is at {z:.3f} m, expected about {robot.LYING_HEIGHT:.3f}",
+                       False)
+    return Finding("realant model", OK, f"RealAnt in MuJoCo lies with its tag at {z:.3f} m", False)
 
 
 def check_pybullet() -> Finding:

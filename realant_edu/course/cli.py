@@ -58,7 +58,7 @@ def _grade(args: argparse.Namespace) -> int:
     from realant_edu.course.grading import grade
 
     scores = grade(Path(args.submissions), Path(args.csv), Path(args.dir) if args.dir else None, args.timeout,
-                   Path(args.keep) if args.keep else None)
+                   Path(args.keep) if args.keep else None, fast=not args.full)
     for s in scores:
         print(f"{s.student:20s} {s.lesson:28s} {s.score:5g} / {s.max_score:g}"
               + (f"   failed: {' '.join(s.failed_tests)}" if s.failed_tests else ""))
@@ -94,6 +94,8 @@ def configure(parser: argparse.ArgumentParser) -> Callable[[argparse.Namespace],
     p.add_argument("--csv", default="scores.csv", help="where to write the scores (default ./scores.csv)")
     p.add_argument("--dir", help="folder of source notebooks (default: this checkout's notebooks/)")
     p.add_argument("--keep", help="keep nbgrader's course folder (autograded notebooks, gradebook) here")
+    p.add_argument("--full", action="store_true",
+                   help="run the submissions in full mode (default: fast mode, short training cells)")
     p.add_argument("--timeout", type=int, default=300, help="per-cell timeout in seconds")
     p.set_defaults(func=_grade)
 

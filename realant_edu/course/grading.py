@@ -153,13 +153,15 @@ def _find_submissions(submissions: Path, stems: set[str]) -> list[tuple[str, str
 
 
 def grade(submissions: Path, csv_path: Path | None = None, folder: Path | None = None,
-          timeout: int = DEFAULT_CELL_TIMEOUT, keep: Path | None = None) -> list[Score]:
+          timeout: int = DEFAULT_CELL_TIMEOUT, keep: Path | None = None, fast: bool = True) -> list[Score]:
     """Autograde every submission under ``submissions`` (one folder per student) with
     nbgrader, against the source notebooks in ``folder``; write a CSV of scores.
 
     Hidden tests are restored from the sources before grading (nbgrader does this: the
     test cells of a submission are overwritten by the instructor's). ``keep`` names a folder
-    to keep nbgrader's course directory in (autograded notebooks, gradebook).
+    to keep nbgrader's course directory in (autograded notebooks, gradebook). ``fast`` runs
+    the submissions in fast mode (REALANT_FAST=1: short training cells; the graded exercises
+    do not depend on training).
     """
     from nbgrader.api import Gradebook, MissingEntry
     from nbgrader.converters import Autograde
@@ -176,6 +178,9 @@ def grade(submissions: Path, csv_path: Path | None = None, folder: Path | None =
     root = Path(keep) if keep else Path(tmp.name)
     root.mkdir(parents=True, exist_ok=True)
     scores: list[Score] = []
+    old_fast = os.environ.get("REALANT_FAST")
+    if fast:
+        os.environ["REALANT_FAST"] = "1"
     try:
         for lesson in sorted({lesson for _, lesson, _ in subs}):
             _generate(root, sources[lesson], timeout)
@@ -202,6 +207,11 @@ def grade(submissions: Path, csv_path: Path | None = None, folder: Path | None =
                 scores.append(Score(student, lesson, float(sub.score), float(sub.max_score), sorted(failed)))
     finally:
         tmp.cleanup()
+        if fast:
+            if old_fast is None:
+                os.environ.pop("REALANT_FAST", None)
+            else:
+                os.environ["REALANT_FAST"] = old_fast
     if csv_path is not None:
         write_csv(scores, Path(csv_path))
     return scores
