@@ -35,12 +35,7 @@ def reposition(board, body: dict) -> dict:
     if body["start"] not in ("lying", "standing"):
         return {"ok": False, "detail": f"start must be lying or standing, got {body['start']!r}"}
     q = np.clip(body["joint_pos"], robot.JOINT_LOWER, robot.JOINT_UPPER)
-    with board.robot.lock:
-        # VirtualRobot.reset rewinds the simulation clock, which is also the board's clock: a
-        # board whose clock runs backwards stops its telemetry. Keep the clock going.
-        t = board.robot.sim.data.time
-        board.robot.reset(body["start"], q, np.random.default_rng(body["seed"]))
-        board.robot.sim.data.time = t
+    board.robot.reset(body["start"], q, np.random.default_rng(body["seed"]))  # thread-safe, keeps the clock
     return {"ok": True, "detail": ""}
 
 
