@@ -187,6 +187,8 @@ class Supervisor:
                 detail = f" torque {'ON' if c.get('torque_on') else 'off'}, faults {c.get('faults', 0)}"
             elif child.name == "rollout":
                 detail = f" episodes {c.get('episodes', 0)}, aborted {c.get('aborted', 0)}"
+                if c.get("last_episode"):
+                    detail += f" (last: {c['last_episode'].split(';')[0]})"
             if c.get("rejected"):
                 detail += f", rejected {c['rejected']}"
             parts.append(f"{child.name}: {state}{detail}")
