@@ -121,6 +121,8 @@ def run(addresses: Addresses, virtual: bool, camera_index: int = 0, calibration:
             counters["frames"] += 1
             counters["found"] += int(result.sample.ok)
             counters["last_reason"] = result.reason
+            if scene is not None:
+                counters["rejected"] = scene.scene.counters["rejected"]
             rate_n += 1
             if messages.now() - rate_t >= 1.0:
                 counters["fps"] = round(rate_n / (messages.now() - rate_t), 1)
