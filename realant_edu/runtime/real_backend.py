@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import logging
 import time
+from collections import deque
 from typing import Callable
 
 import numpy as np
@@ -86,7 +87,10 @@ class RealBackend(Backend):
         self._poller = zmq.Poller()
         self._poller.register(self._tel_sock, zmq.POLLIN)
         self._poller.register(self._pose_sock, zmq.POLLIN)
-        self._seq = 0
+        # command seqs start at a random offset and are checked by membership, so two backends
+        # talking to one control process (a notebook and a server) never mistake each other's
+        self._seq = int(np.random.default_rng().integers(1 << 40))
+        self._sent: deque[int] = deque(maxlen=100)
         self._t0 = messages.now()
         self._deadline = self._t0
         self._clear_recording()
@@ -136,6 +140,7 @@ class RealBackend(Backend):
     # -- sending ----------------------------------------------------------------------------
     def _command(self, kind: str, joint_target: np.ndarray | None = None) -> int:
         self._seq += 1
+        self._sent.append(self._seq)
         send(self._cmd_sock, "command", seq=self._seq, stamp=messages.now(), kind=kind,
              joint_target=None if joint_target is None else np.asarray(joint_target, np.float64))
         return self._seq
@@ -173,11 +178,11 @@ class RealBackend(Backend):
         """Relax until telemetry shows torque off (a fresh PUB socket loses its first messages)."""
         end = messages.now() + timeout
         while True:
-            seq = self._command("relax")
+            self._command("relax")
             n = len(self.telemetry)
             self._wait_until(messages.now() + robot.CONTROL_DT)
             fresh = [b for _, b in self.telemetry[n:]]
-            if fresh and not fresh[-1]["torque_on"] and fresh[-1]["command_seq"] >= seq - 1:
+            if fresh and not fresh[-1]["torque_on"] and fresh[-1]["command_seq"] in self._sent:
                 return
             if messages.now() > end:
                 raise RobotNotReady(
@@ -245,7 +250,7 @@ class RealBackend(Backend):
                 raise RobotNotReady(self._pose_problem(first_pose, self.connect_timeout))
         if hold:
             applied = self.telemetry[-1][1]["command_seq"]
-            if applied < seq - 10:
+            if applied not in self._sent:
                 raise RobotNotReady(
                     f"the control process at {self.addresses.control_sub} does not apply our commands (last applied "
                     f"{applied}, sent {seq}): check the --control-sub address")
