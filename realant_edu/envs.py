@@ -164,6 +164,7 @@ class RealAntEnv(gym.Env):
         self._poses: deque[tuple[float, np.ndarray, np.ndarray] | None] = deque()  # delayed (t, xyz, rpy)
         self._true_rpy = (0.0, 0.0, 0.0)
         self.last_measurement: Measurement | None = None
+        self._noise: list[list[float]] = []
         self.steps = 0
         self.clipped_total = 0
         self._start_x = 0.0
@@ -185,7 +186,7 @@ class RealAntEnv(gym.Env):
         if not self.backend.simulated:
             return pose
         if pose is not None and (self.xyz_noise or self.rpy_noise):
-            n = self.np_random.normal(0.0, 1.0, 6).tolist()
+            n = self._noise[self.steps] if self.steps < len(self._noise) else self.np_random.normal(0.0, 1.0, 6).tolist()
             sx, sr = self.xyz_noise, self.rpy_noise
             (x, y, z), (r, p, w) = pose[1], self._true_rpy
             pose = (t, (x + sx * n[0], y + sx * n[1], z + sx * n[2]), (r + sr * n[3], p + sr * n[4], w + sr * n[5]))
@@ -247,6 +248,8 @@ class RealAntEnv(gym.Env):
         self.steps = 0
         self.clipped_total = 0
         self._poses.clear()
+        # the episode's pose noise, drawn at once from the env's generator (one row a step)
+        self._noise = self.np_random.normal(0.0, 1.0, (self.max_episode_steps + 1, 6)).tolist()
         self.estimator = PoseEstimator(*self._estimator_args)
         frame = self._frame(m, first=True)
         self._frames[:] = frame

@@ -95,7 +95,7 @@ def clip_action(action: np.ndarray) -> tuple[np.ndarray, int]:
     """
     a = np.asarray(action, dtype=np.float64)
     if a.shape == (NUM_JOINTS,) and -1.0 <= a.min() and a.max() <= 1.0:  # the common case, fast
-        return a.copy(), 0
+        return a, 0
     if a.shape != (NUM_JOINTS,):
         raise ValueError(
             f"action must have shape ({NUM_JOINTS},), one value per joint in the order "
