@@ -201,7 +201,8 @@ class EpisodeRecord:
         ax[3].axhline(robot.CONTROL_DT * 1e3, color="k", lw=0.5)
         ax[3].set_ylabel("step period, ms")
         ax[3].set_xlabel("time since reset, s")
-        fig.suptitle(f"{self.meta.get('run', '')} episode {self.meta.get('episode', '')}: {self.meta.get('health_summary', '')}",
+        m = self.meta
+        fig.suptitle(f"{m.get('run', '')} episode {m.get('episode', '')}: {m.get('health_summary', '')}",
                      fontsize=8)
         fig.tight_layout()
         if path is not None:

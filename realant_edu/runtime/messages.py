@@ -140,7 +140,8 @@ SCENE = _register(Spec("scene", "virtual world PUB", "the simulated body's true 
     _joints("joint_pos", "joint angles", "rad"),
 )))
 
-REPOSITION = _register(Spec("reposition", "virtual world REP", "put the virtual body in a start pose (the person's job on a real robot)", (
+REPOSITION = _register(Spec("reposition", "virtual world REP",
+                            "put the virtual body in a start pose (the person's job on a real robot)", (
     Field("request_id", "str", "echoed in the reply"),
     Field("start", "str", "lying | standing"),
     _joints("joint_pos", "start joint angles", "rad"),

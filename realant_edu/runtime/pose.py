@@ -71,7 +71,8 @@ def pose_fields(seq: int, result, published: float) -> dict:
                "floor_markers": int(result.floor_markers)}
     if result.reprojection_px is not None:
         quality["reprojection_px"] = float(result.reprojection_px)
-    return dict(seq=seq, stamp=float(s.t), found=bool(s.ok), position=None if s.position is None else np.asarray(s.position, np.float64),
+    return dict(seq=seq, stamp=float(s.t), found=bool(s.ok),
+                position=None if s.position is None else np.asarray(s.position, np.float64),
                 rotation=None if s.rotation is None else np.asarray(s.rotation, np.float64),
                 latency=float(published - s.t), quality=quality)
 

@@ -71,3 +71,9 @@ def test_unknown_or_object_arrays_are_refused(tmp_path):
         el.save_episode(tmp_path / "e", {"rew": np.array([{}], dtype=object)}, {})
     with pytest.raises(FileNotFoundError, match="complete once its .json exists"):
         el.EpisodeRecord.load(tmp_path / "nothing")
+
+
+def test_a_log_plots_to_a_file(tmp_path):
+    rec = el.EpisodeRecord.load(el.save_episode(tmp_path / "e", _arrays(), {"task": "stand", "run": "r"}))
+    rec.plot(tmp_path / "e.png")
+    assert (tmp_path / "e.png").stat().st_size > 10_000
