@@ -116,6 +116,7 @@ def main() -> None:
     p.add_argument("--threads", type=int, default=2, help="torch.set_num_threads")
     p.add_argument("--updates", type=int, default=200, help="updates per REDQ measurement (TD3/SAC: 3x)")
     p.add_argument("--rounds", type=int, default=2, help="interleaved rounds of REDQ vs baseline")
+    p.add_argument("--redq-only", action="store_true", help="only REDQ and its baselines (a quicker run)")
     args = p.parse_args()
     torch.set_num_threads(args.threads)
     rng = np.random.default_rng(0)
@@ -129,6 +130,8 @@ def main() -> None:
         "REDQ baseline: loop, fused optimiser": REDQ(OBS, ACT, REDQConfig(vectorised=False)),
         "REDQ baseline: straightforward (loops, 10 Adams)": StraightforwardREDQ(OBS, ACT, REDQConfig()),
     }
+    if args.redq_only:
+        agents = {k: v for k, v in agents.items() if "REDQ" in k}
     for a in agents.values():
         a._bench_buffer = buf
     load_before = os.getloadavg()
@@ -158,7 +161,7 @@ def main() -> None:
         fl = flops_per_update(agents[k]) / 1e9
         print(f"| {k:52s} | {med[k]:6.1f} ({r[0]:.1f}-{r[-1]:.1f})          | {fl:12.2f} | "
               f"{100 * fl * med[k] / gflops:22.0f}% |")
-    ours, loop, base = med[names[2]], med[names[3]], med[names[4]]
+    ours, loop, base = (med[k] for k in names if "REDQ" in k)
     print(f"\nREDQ vectorised / straightforward baseline: {ours / base:.2f}x")
     print(f"REDQ vectorised / loop with fused optimiser: {ours / loop:.2f}x")
     print(f"2000 REDQ updates (one episode block): {2000 / ours:.0f} s "
