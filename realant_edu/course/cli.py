@@ -66,6 +66,14 @@ def _grade(args: argparse.Namespace) -> int:
     return 0
 
 
+def _worksheets(args: argparse.Namespace) -> int:
+    from realant_edu.course.worksheets import build_pdfs
+
+    written = build_pdfs(Path(args.out), names=args.sheet or None)
+    print(f"{len(written)} PDF(s) in {args.out}: " + ", ".join(p.name for p in written))
+    return 0
+
+
 def configure(parser: argparse.ArgumentParser) -> Callable[[argparse.Namespace], int]:
     """The `realant course` command and its subcommands."""
     sub = parser.add_subparsers(dest="action", required=True)
@@ -98,5 +106,10 @@ def configure(parser: argparse.ArgumentParser) -> Callable[[argparse.Namespace],
                    help="run the submissions in full mode (default: fast mode, short training cells)")
     p.add_argument("--timeout", type=int, default=300, help="per-cell timeout in seconds")
     p.set_defaults(func=_grade)
+
+    p = sub.add_parser("worksheets", help="print the worksheets and lab sheets to PDF (headless Chromium)")
+    p.add_argument("--out", default="worksheets-pdf", help="folder for the PDFs (default ./worksheets-pdf)")
+    p.add_argument("--sheet", action="append", help="only this sheet (e.g. 02_servo_control); repeatable")
+    p.set_defaults(func=_worksheets)
 
     return lambda args: args.func(args)
