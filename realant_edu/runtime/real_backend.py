@@ -190,6 +190,14 @@ class RealBackend(Backend):
                     f"{'on' if fresh and fresh[-1]['torque_on'] else 'unknown'} after {timeout:.0f} s of relax): "
                     "check the --control-sub address")
 
+    def _wait_poses(self) -> None:
+        """Wait (servos relaxed) until pose messages arrive, found or not."""
+        n, end = len(self.poses), messages.now() + self.connect_timeout
+        while len(self.poses) == n:
+            if messages.now() > end:
+                raise RobotNotReady(self._pose_problem(n, self.connect_timeout))
+            self._wait_until(messages.now() + robot.CONTROL_DT)
+
     def _reposition(self, start: StartPose, joint_angles: np.ndarray, rng: np.random.Generator) -> None:
         """Ask the virtual world to put the body in the start pose (REQ, 5 s)."""
         import uuid
@@ -223,6 +231,7 @@ class RealBackend(Backend):
         self._clear_recording()
         self.wait_ready(need_pose=False)
         self._relax_confirmed()  # servos safe, any standing fault acknowledged, and our commands arrive
+        self._wait_poses()  # no camera, no torque: the robot stays relaxed until poses flow
         mode = self.reset_mode
         if mode == "auto":
             mode = "reposition" if "virtual" in self.board_kind else "prompt"
