@@ -252,6 +252,57 @@ plt.xlabel("time (s)"); plt.ylabel("tag height (m)"); plt.legend(); plt.show()
 # stalls at its limit. That is the point of the limit on a robot that learns by trial and
 # error.
 #
+# ## 5. Drive the virtual board (or the real one)
+#
+# On the robot, the host does not write servo packets itself: the OpenCM9.04 board does,
+# 100 times a second, and the host talks to the board over USB with the board driver,
+# `hardware.driver.Board`. The **virtual board** runs the same firmware rules on a
+# pseudo-terminal, in front of eight emulated AX-12As that move the MuJoCo body in real
+# time, so the code below is exactly what you would run with `Board("/dev/ttyACM0")` on a
+# real robot (with its torso held in the air!). Set-points go in; telemetry (angles,
+# speeds, loads, temperatures) comes back. The board relaxes the servos when set-points
+# stop arriving (a watchdog), so we keep sending them.
+
+# %%
+import time
+
+from realant_edu.hardware.driver import Board
+from realant_edu.hardware.virtual_board import VirtualBoard
+
+with VirtualBoard(hold_torso=True) as virtual:
+    board = Board(virtual.port)  # a real robot: Board("/dev/ttyACM0"), see `realant board list`
+    try:
+        board.torque(True)
+        rest = np.zeros(robot.NUM_JOINTS)
+        for _ in range(10):
+            board.set_targets(rest)
+            board.wait_telemetry()
+        target = rest.copy()
+        target[robot.joint_index("fl_ankle")] = math.radians(60)
+        t0, t, angle, load = time.monotonic(), [], [], []
+        while time.monotonic() - t0 < 0.6:
+            board.set_targets(target)
+            tel = board.wait_telemetry()
+            t.append(tel.sample_time - t0)
+            angle.append(tel.joint_pos[1])
+            load.append(tel.joint_torque[1])
+        print(f"{len(t)} telemetry frames in 0.6 s; temperatures {tel.temperature} deg C")
+        # heat the ankle's servo past the board's limit and see the board cut the torque
+        virtual.inject_temperature("fl_ankle", 70)
+        for _ in range(10):
+            board.set_targets(target)
+            tel = board.wait_telemetry()
+        print("overheated:", tel.overheated, "| torque on:", tel.torque_on)
+    finally:
+        board.close()  # torque off, always: never leave a servo under torque after an error
+fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 3.5))
+a1.plot(t, np.degrees(angle), ".-"); a1.axhline(60, color="k", ls="--"); a1.set_xlabel("time (s)")
+a1.set_ylabel("ankle (deg)"); a1.set_title("step response through the board")
+a2.plot(t, load, ".-"); a2.axhline(robot.SERVO_TORQUE_LIMIT, color="r", ls="--", label="torque limit")
+a2.set_xlabel("time (s)"); a2.set_ylabel("load (N m, from the servo)"); a2.legend()
+plt.show()
+
+# %% [markdown]
 # ## What next
 #
 # Lesson 03 gives the robot eyes: a camera, tags and a pose. The worksheet
