@@ -161,7 +161,7 @@ class RealAntEnv(gym.Env):
         self.backend: Backend = make_backend(backend, **(backend_kwargs or {}))
         self.estimator = PoseEstimator(*self._estimator_args)
         self._frames = np.zeros((self.stack, robot.OBS_FRAME_SIZE), np.float32)  # oldest first
-        self._poses: deque[tuple[float, np.ndarray, np.ndarray] | None] = deque()  # delayed (t, xyz, rpy)
+        self._poses: deque[tuple[float, tuple, tuple] | None] = deque()  # delayed (t, xyz, rpy) or None
         self._true_rpy = (0.0, 0.0, 0.0)
         self.last_measurement: Measurement | None = None
         self._noise: list[list[float]] = []
@@ -223,7 +223,7 @@ class RealAntEnv(gym.Env):
             "pose_outliers": self.estimator.outliers,
         }
         if self.backend.simulated and m.position is not None:
-            yaw = self._true_rpy[2]
+            yaw = self._true_rpy[2]  # unwrapped here, once a step, for true_yaw_turned
             self._yaw += (yaw - self._yaw + math.pi) % (2 * math.pi) - math.pi
             info.update(
                 true_position=m.position.copy(),
