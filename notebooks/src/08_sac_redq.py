@@ -171,16 +171,24 @@ plt.show()
 # checkout has them, they are plotted here.
 
 # %%
+import re
+
 results = Path(realant_edu.__file__).resolve().parents[1] / "docs" / "results"
 curves = {}
 for csv in sorted(results.glob("**/metrics.csv")):
-    label = csv.parent.name.split("-seed")[0]
+    if "walk" not in csv.parent.name:
+        continue
+    label = re.sub(r"-s(eed)?\d+$", "", csv.parent.name)  # one label per algorithm and setting, seeds together
     curves.setdefault(label, []).append(csv)
 if curves:
-    learning_curves(curves, x="minutes", metric="true_distance", title="committed full runs")
-    plt.show()
+    try:
+        learning_curves(curves, x="minutes", metric="true_distance", title="committed runs on walk: metres per episode")
+        plt.show()
+    except ValueError as e:  # a committed log without the columns this plot needs
+        print(f"cannot plot the committed runs: {e}")
+    print((results / "README.md").read_text().split("\n## ")[0] if (results / "README.md").exists() else "")
 else:
-    print(f"no committed full runs in {results} yet: run `realant train --algo redq --task walk` "
+    print(f"no committed walk runs in {results} yet: run `realant train --algo redq --task walk` "
           "(and --algo sac) with several --seed values, and compare with `realant plot`")
 
 # %% [markdown]
