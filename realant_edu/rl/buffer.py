@@ -42,6 +42,18 @@ class ReplayBuffer:
         self.size = min(self.size + 1, self.capacity)
         self.total += 1
 
+    def drop_newest(self, count: int) -> None:
+        """Forget the ``count`` newest transitions (a run rolled back to an older checkpoint).
+
+        Exact while the ring has not wrapped; once it has, the oldest rows they overwrote are
+        gone anyway, so the newest rows are kept and only the counter is rolled back.
+        """
+        if count <= 0:
+            return
+        if self.total <= self.capacity:  # never wrapped: rows 0..size-1 are exactly the history
+            self.size = self.next = max(0, self.size - count)
+        self.total = max(0, self.total - count)
+
     def sample(self, batch_size: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
         """A uniform batch (with replacement) as a dict of arrays."""
         if self.size == 0:

@@ -174,6 +174,9 @@ class Run:
             meta = load_agent(run.agent, path / "checkpoint")
             loop = meta["loop"]
             run.buffer = ReplayBuffer.load(path / "replay.npz")
+            # replay.npz is written first: a stop between the two files leaves it ahead of the
+            # checkpoint, and the episode it holds extra would otherwise be stored twice
+            run.buffer.drop_newest(run.buffer.total - loop.get("buffer_total", run.buffer.total))
             run.rng.bit_generator.state = loop["rng"]
             run.episodes_done, run.env_steps = loop["episodes_done"], loop["env_steps"]
             run.pending_updates, run.pending_row = loop["pending_updates"], loop["pending_row"]
@@ -193,7 +196,8 @@ class Run:
     def save(self) -> None:
         """Checkpoint agent, buffer and loop state (atomically; last one wins)."""
         loop = {"episodes_done": self.episodes_done, "env_steps": self.env_steps, "rng": self.rng.bit_generator.state,
-                "pending_updates": self.pending_updates, "pending_row": self.pending_row}
+                "pending_updates": self.pending_updates, "pending_row": self.pending_row,
+                "buffer_total": self.buffer.total}
         tmp = self.path / "replay.tmp.npz"
         self.buffer.save(tmp)
         tmp.replace(self.path / "replay.npz")

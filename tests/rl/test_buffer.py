@@ -27,6 +27,19 @@ def test_wrap_around_keeps_the_newest_transitions():
     np.testing.assert_array_equal(batch["next_obs"][:, 0], batch["rew"] + 1)  # rows stay aligned
 
 
+def test_drop_newest_rolls_back_exactly_before_the_ring_wraps():
+    buf = ReplayBuffer(3, 2, capacity=10)
+    _fill(buf, 7)
+    buf.drop_newest(3)
+    assert len(buf) == 4 and buf.next == 4 and buf.total == 4
+    _fill(buf, 2, start=4)
+    assert buf.rew[:6].tolist() == [0, 1, 2, 3, 4, 5]
+    wrapped = ReplayBuffer(3, 2, capacity=5)
+    _fill(wrapped, 7)
+    wrapped.drop_newest(2)  # overwritten rows are gone: keep the rows, roll back the count
+    assert len(wrapped) == 5 and wrapped.total == 5
+
+
 def test_save_load_round_trip_and_corrupt_file(tmp_path):
     buf = ReplayBuffer(3, 2, capacity=5)
     _fill(buf, 7)

@@ -72,6 +72,21 @@ def test_resume_continues_exactly_like_an_uninterrupted_run(tmp_path):
     np.testing.assert_array_equal(a["return"], b["return"])
 
 
+def test_a_stop_between_replay_and_checkpoint_does_not_store_an_episode_twice(tmp_path):
+    cfg = _cfg("td3", episodes=2, eval_every=0)
+    run = Run.create(tmp_path / "r", cfg, {**SMALL, "updates_per_episode": 5})
+    run.train(progress=False)
+    old_checkpoint = {p.name: p.read_bytes() for p in (tmp_path / "r").glob("checkpoint*")}
+    run.cfg = dataclasses.replace(cfg, episodes=3)
+    run.train(progress=False)  # episode 3 saved ...
+    for name, data in old_checkpoint.items():  # ... but as if stopped before its checkpoint was written
+        (tmp_path / "r" / name).write_bytes(data)
+    resumed = Run.open(tmp_path / "r", episodes=3)
+    assert resumed.episodes_done == 2 and len(resumed.buffer) == resumed.env_steps == 400
+    resumed.train(progress=False)
+    assert len(resumed.buffer) == 600
+
+
 class _Boom(Exception):
     pass
 
