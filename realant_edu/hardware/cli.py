@@ -77,13 +77,18 @@ def _virtual(args) -> int:
             if args.bus else "RealAnt board"
         print(f"virtual {what} on {v.port}", flush=True)
         print("connect with e.g. `realant board monitor --port " + v.port + "`; Ctrl-C stops it", flush=True)
-        end = time.monotonic() + args.seconds if args.seconds else None
-        try:
-            while end is None or time.monotonic() < end:
-                time.sleep(0.1)
-        except KeyboardInterrupt:
-            pass
+        _serve(args.seconds)
     return 0
+
+
+def _serve(seconds: float | None) -> None:
+    """Keep serving for ``seconds`` (forever when 0 or None), until Ctrl-C."""
+    end = time.monotonic() + seconds if seconds else None
+    try:
+        while end is None or time.monotonic() < end:
+            time.sleep(0.1)
+    except KeyboardInterrupt:
+        pass
 
 
 def _bridge(args) -> int:
@@ -91,12 +96,7 @@ def _bridge(args) -> int:
 
     with BusBridge(args.bus) as bridge:
         print(f"board rules for the servo bus on {args.bus}, host link on {bridge.port}", flush=True)
-        end = time.monotonic() + args.seconds if args.seconds else None
-        try:
-            while end is None or time.monotonic() < end:
-                time.sleep(0.1)
-        except KeyboardInterrupt:
-            pass
+        _serve(args.seconds)
     return 0
 
 
