@@ -198,15 +198,16 @@ class OutlierFilter:
     def check(self, t: float, position, rpy) -> str | None:
         """None if the sample (time s, position m, roll/pitch/yaw rad) is accepted and becomes
         the reference; else the reason it was rejected."""
-        x, y, z = (float(v) for v in position)
+        x, y, z = position
         reason = None
         if z < self.min_z:
             reason = f"z {z:.3f} m is below the floor"
         elif self._last is not None and self._rejected_in_row < self.relock_after:
-            t0, (x0, y0, z0), last_rpy = self._last
+            t0, (x0, y0, z0), (r0, p0, w0) = self._last
+            r, p, w = rpy
             dt = max(float(t) - t0, 1e-3)
             speed = math.sqrt((x - x0) ** 2 + (y - y0) ** 2 + (z - z0) ** 2) / dt
-            rate = max(abs(wrap_angle(a - b)) for a, b in zip(rpy, last_rpy)) / dt
+            rate = max(abs(wrap_angle(r - r0)), abs(wrap_angle(p - p0)), abs(wrap_angle(w - w0))) / dt
             if speed > self.max_speed:
                 reason = f"position jumped {speed * dt:.3f} m in {dt:.3f} s"
             elif rate > self.max_angular_rate:
@@ -296,15 +297,16 @@ class PoseEstimator:
             return self.body.copy()
         if not self._started:
             return self.reset_rpy(t, position, rpy)
-        position = tuple(position.tolist() if isinstance(position, np.ndarray) else position)
-        rpy = tuple(rpy.tolist() if isinstance(rpy, np.ndarray) else rpy)
+        position = tuple(position.tolist()) if isinstance(position, np.ndarray) else tuple(position)
+        rpy = tuple(rpy.tolist()) if isinstance(rpy, np.ndarray) else tuple(rpy)
         reason = self.outlier_filter.check(t, position, rpy)
         if reason is not None:
             self.outliers += 1
             self.last_rejection = reason
             return self.body.copy()
         # unwrap each angle against the last accepted one, so rates never see a 2*pi jump
-        self._rpy = tuple(last + wrap_angle(new - last) for new, last in zip(rpy, self._rpy))
+        (r, p, w), (r0, p0, w0) = rpy, self._rpy
+        self._rpy = (r0 + wrap_angle(r - r0), p0 + wrap_angle(p - p0), w0 + wrap_angle(w - w0))
         self._position = position
         rates = self.differentiator.update(t, position + self._rpy).tolist()
         self._write(rates, self.z_filter.update(t, position[2]))

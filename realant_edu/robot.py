@@ -94,7 +94,7 @@ def clip_action(action: np.ndarray) -> tuple[np.ndarray, int]:
     Raises ValueError for a wrong shape or a non-finite value, naming what was given.
     """
     a = np.asarray(action, dtype=np.float64)
-    if a.shape == (NUM_JOINTS,) and -1.0 <= a.min() and a.max() <= 1.0:  # the common case, fast
+    if a.shape == (NUM_JOINTS,) and all(-1.0 <= v <= 1.0 for v in a.tolist()):  # common case; NaN fails it
         return a, 0
     if a.shape != (NUM_JOINTS,):
         raise ValueError(
