@@ -37,6 +37,26 @@ def _actions(steps: int, seed: int = 0) -> np.ndarray:
     return np.random.default_rng(seed).uniform(-1, 1, (steps, 8))
 
 
+def _env_stepper(env, actions: np.ndarray):
+    """n steps of an env on the given actions, resetting at each episode's end."""
+    def env_steps(n):
+        env.reset(seed=0)
+        for k in range(n):
+            _, _, term, trunc, _ = env.step(actions[k])
+            if term or trunc:
+                env.reset()
+    return env_steps
+
+
+def _backend_stepper(b, targets: np.ndarray):
+    """n control steps of a backend from lying on the given set-points."""
+    def backend(n):
+        b.reset("lying", np.zeros(8), None)
+        for k in range(n):
+            b.step(targets[k])
+    return backend
+
+
 def realant_mujoco(steps: int, repeats: int) -> dict[str, float]:
     import mujoco
 
@@ -55,19 +75,11 @@ def realant_mujoco(steps: int, repeats: int) -> dict[str, float]:
             d.ctrl[:] = targets[k]
             mujoco.mj_step(m, d, SUBSTEPS)
 
-    def backend(n):
-        b.reset("lying", np.zeros(8), None)
-        for k in range(n):
-            b.step(targets[k])
+    backend = _backend_stepper(b, targets)
 
     env = RealAntEnv(task="walk", backend="mujoco")
 
-    def env_steps(n):
-        env.reset(seed=0)
-        for k in range(n):
-            _, _, term, trunc, _ = env.step(actions[k])
-            if term or trunc:
-                env.reset()
+    env_steps = _env_stepper(env, actions)
 
     out = {"raw": _rate(raw, steps, repeats), "backend": _rate(backend, steps, repeats),
            "env": _rate(env_steps, steps, repeats)}
@@ -90,12 +102,7 @@ def ant_v5(steps: int, repeats: int) -> dict[str, float]:
             d.ctrl[:] = actions[k]
             mujoco.mj_step(m, d, skip)
 
-    def env_steps(n):
-        env.reset(seed=0)
-        for k in range(n):
-            _, _, term, trunc, _ = env.step(actions[k])
-            if term or trunc:
-                env.reset()
+    env_steps = _env_stepper(env, actions)
 
     out = {"raw": _rate(raw, steps, repeats), "env": _rate(env_steps, steps, repeats)}
     env.close()
@@ -118,19 +125,11 @@ def realant_pybullet(steps: int, repeats: int) -> dict[str, float]:
             b._target[:] = targets[k]
             b._substeps(SUBSTEPS)
 
-    def backend(n):
-        b.reset("lying", np.zeros(8), None)
-        for k in range(n):
-            b.step(targets[k])
+    backend = _backend_stepper(b, targets)
 
     env = RealAntEnv(task="walk", backend="pybullet")
 
-    def env_steps(n):
-        env.reset(seed=0)
-        for k in range(n):
-            _, _, term, trunc, _ = env.step(actions[k])
-            if term or trunc:
-                env.reset()
+    env_steps = _env_stepper(env, actions)
 
     out = {"raw": _rate(raw, steps, repeats), "backend": _rate(backend, steps, repeats),
            "env": _rate(env_steps, steps, repeats)}
