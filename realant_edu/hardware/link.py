@@ -22,6 +22,8 @@ from __future__ import annotations
 import struct
 from dataclasses import dataclass, field
 
+from realant_edu.robot import SERVO_TORQUE_LIMIT_REGISTER, SERVO_UNITS_MAX
+
 SYNC = b"\xa5\x5a"
 PROTOCOL_VERSION = 1
 HEADER_SIZE = 6
@@ -209,7 +211,7 @@ class BoardConfig:
     hold_ms: int = 500  # no valid set-point this long: hold the present position
     relax_ms: int = 1000  # no valid set-point this long: torque off
     telemetry_hz: int = 100
-    torque_limit: int = 512  # torque limit register, of 1023
+    torque_limit: int = SERVO_TORQUE_LIMIT_REGISTER  # torque limit register: half of 1023
 
     def pack(self) -> bytes:
         per = [v for k in range(NUM_SERVOS) for v in (self.servo_ids[k], self.min_units[k], self.max_units[k])]
@@ -228,14 +230,15 @@ class BoardConfig:
         if len(set(self.servo_ids)) != NUM_SERVOS or not all(0 <= i <= 252 for i in self.servo_ids):
             out.append(f"servo IDs must be 8 distinct values in 0..252, got {self.servo_ids}")
         for k in range(NUM_SERVOS):
-            if not 0 <= self.min_units[k] <= self.max_units[k] <= 1023:
-                out.append(f"slot {k}: safe range {self.min_units[k]}..{self.max_units[k]} is not within 0..1023")
+            if not 0 <= self.min_units[k] <= self.max_units[k] <= SERVO_UNITS_MAX:
+                out.append(f"slot {k}: safe range {self.min_units[k]}..{self.max_units[k]} "
+                           f"is not within 0..{SERVO_UNITS_MAX}")
         if not 1 <= self.telemetry_hz <= 200:
             out.append(f"telemetry rate {self.telemetry_hz} Hz is outside 1..200")
         if not 0 < self.hold_ms <= self.relax_ms:
             out.append(f"watchdog times must satisfy 0 < hold ({self.hold_ms}) <= relax ({self.relax_ms}) ms")
-        if not 0 < self.torque_limit <= 1023:
-            out.append(f"torque limit register {self.torque_limit} is outside 1..1023")
+        if not 0 < self.torque_limit <= SERVO_UNITS_MAX:
+            out.append(f"torque limit register {self.torque_limit} is outside 1..{SERVO_UNITS_MAX}")
         return out
 
 
