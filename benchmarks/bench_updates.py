@@ -7,6 +7,9 @@ with ours (same math, same batch, same policy delay 20):
   Python loop over parameters for the Polyak update;
 - "loop, fused optimiser": our REDQ with ``vectorised=False``: the same loop over 10 modules
   but sharing our fused Adam and one-call Polyak, to show what the batched matmuls alone give.
+The bfloat16 rows are the same agents with ``precision="bfloat16"`` (mixed precision: bfloat16
+matmuls in the hidden layers, float32 weights, gradients, optimiser and output layer). The
+"share of matmul GFLOP/s" column is against the float32 throughput for every row.
 
     .venv/bin/python benchmarks/bench_updates.py --threads 2
 """
@@ -125,8 +128,11 @@ def main() -> None:
         buf.add(rng.normal(size=OBS), rng.uniform(-1, 1, ACT), rng.normal(), rng.normal(size=OBS), False)
     agents = {
         "TD3 (2 critics, policy delay 2)": TD3(OBS, ACT, TD3Config()),
+        "TD3, bfloat16 matmuls": TD3(OBS, ACT, TD3Config(precision="bfloat16")),
         "SAC (2 critics)": SAC(OBS, ACT, SACConfig()),
+        "SAC, bfloat16 matmuls": SAC(OBS, ACT, SACConfig(precision="bfloat16")),
         "REDQ (10 critics, vectorised, policy delay 20)": REDQ(OBS, ACT, REDQConfig()),
+        "REDQ, bfloat16 matmuls (--precision bfloat16)": REDQ(OBS, ACT, REDQConfig(precision="bfloat16")),
         "REDQ baseline: loop, fused optimiser": REDQ(OBS, ACT, REDQConfig(vectorised=False)),
         "REDQ baseline: straightforward (loops, 10 Adams)": StraightforwardREDQ(OBS, ACT, REDQConfig()),
     }
@@ -161,10 +167,10 @@ def main() -> None:
         fl = flops_per_update(agents[k]) / 1e9
         print(f"| {k:52s} | {med[k]:6.1f} ({r[0]:.1f}-{r[-1]:.1f})          | {fl:12.2f} | "
               f"{100 * fl * med[k] / gflops:22.0f}% |")
-    ours, loop, base = (med[k] for k in names if "REDQ" in k)
-    print(f"\nREDQ vectorised / straightforward baseline: {ours / base:.2f}x")
-    print(f"REDQ vectorised / loop with fused optimiser: {ours / loop:.2f}x")
-    print(f"2000 REDQ updates (one episode block): {2000 / ours:.0f} s "
+    ours, bf16, loop, base = (med[k] for k in names if "REDQ" in k)
+    print(f"\nREDQ vectorised / straightforward baseline: {ours / base:.2f}x float32, {bf16 / base:.2f}x bfloat16 matmuls")
+    print(f"REDQ vectorised / loop with fused optimiser: {ours / loop:.2f}x float32, {bf16 / loop:.2f}x bfloat16 matmuls")
+    print(f"2000 REDQ updates (one episode block): {2000 / ours:.0f} s float32, {2000 / bf16:.0f} s bfloat16 matmuls "
           f"(straightforward baseline {2000 / base:.0f} s, loop with fused optimiser {2000 / loop:.0f} s)")
 
 

@@ -26,6 +26,20 @@ class AgentConfig:
     """Polyak rate of the target networks"""
     updates_per_episode: int = 200
     """gradient steps in the block after each collected episode"""
+    precision: str = "float32"
+    """matmuls of the critics' hidden layers: float32, or bfloat16 (mixed precision; fast only on CPUs with AMX/AVX512-BF16)"""
+
+    def __post_init__(self) -> None:
+        if self.precision not in MATMUL_DTYPES:
+            raise ValueError(f"precision must be one of {sorted(MATMUL_DTYPES)}, got {self.precision!r}")
+
+    @property
+    def matmul_dtype(self) -> torch.dtype:
+        """The torch dtype named by ``precision``."""
+        return MATMUL_DTYPES[self.precision]
+
+
+MATMUL_DTYPES = {"float32": torch.float32, "bfloat16": torch.bfloat16}
 
 
 def as_tensors(batch: dict[str, np.ndarray]) -> dict[str, torch.Tensor]:

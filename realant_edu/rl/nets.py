@@ -6,7 +6,8 @@ that is three ReLU layers of 256; ``dense=False`` gives the plain MLP of the abl
 
 The ensemble stores the weights of all N critics stacked, ``(N, fan_in, fan_out)``, and
 evaluates them with one batched matmul per layer (``torch.baddbmm``). On this CPU that is
-faster than a Python loop over N modules (dependencies-measured.md section 6).
+faster than a Python loop over N modules (dependencies-measured.md section 6), and its
+optional bfloat16 matmuls faster again (benchmarks/bench_updates.py).
 """
 
 from __future__ import annotations
@@ -86,30 +87,39 @@ class SquashedGaussianActor(nn.Module):
 class QEnsemble(nn.Module):
     """N Q-networks Q_i(s, a), each a DenseMLP on [s, a], as one batched computation.
 
-    Hidden-to-hidden weights are ``(N, fan_in, fan_out)`` and run as batched matmuls. The raw
-    input's share of every layer, for all N members at once, is ONE matmul with the weights
-    ``w_x`` of shape ``(in_dim, N, sum of widths)`` (blocks ``[W_0 | W_x1 | W_x2]`` per member),
-    and autograd never computes a gradient with respect to the data. All members read the
-    same batch (that is all TD3, SAC and REDQ need).
+    Every weight is stacked over the members, ``(N, fan_in, fan_out)``, and every layer is one
+    batched matmul. The raw input's share of every layer is ONE batched matmul with ``w_x`` of
+    shape ``(N, in_dim, sum of widths)`` (blocks ``[W_0 | W_x1 | W_x2]`` per member); autograd
+    never computes a gradient with respect to the data. All members read the same batch (that
+    is all TD3, SAC and REDQ need).
+
+    ``matmul_dtype=torch.bfloat16`` runs the hidden layers' matmuls in bfloat16 (mixed
+    precision: the weights, their gradients, Adam and the output layer stay float32). On CPUs
+    with bfloat16 matrix units (Intel AMX, AVX512-BF16) that is several times faster than
+    float32; on others it is slower. ``benchmarks/bench_updates.py`` measures both.
     """
 
     def __init__(self, n: int, obs_dim: int, act_dim: int, hidden=(256, 256, 256), dense=True,
-                 generator: torch.Generator | None = None):
+                 generator: torch.Generator | None = None, matmul_dtype: torch.dtype = torch.float32):
         super().__init__()
         self.n, self.in_dim, self.hidden, self.dense = n, obs_dim + act_dim, tuple(hidden), dense
+        self.matmul_dtype = matmul_dtype
         x_widths = [hidden[0]] + [h for h in hidden[1:] if dense]  # layers that read the raw input
         self.x_widths = x_widths
-        self.w_x = nn.Parameter(torch.empty(self.in_dim, n, sum(x_widths)))
+        self.w_x = nn.Parameter(torch.empty(n, self.in_dim, sum(x_widths)))
         self.w_h = nn.ParameterList(nn.Parameter(torch.empty(n, a, b)) for a, b in zip(hidden[:-1], hidden[1:]))
         self.b = nn.ParameterList(nn.Parameter(torch.empty(n, 1, h)) for h in hidden)
         self.w_out = nn.Parameter(torch.empty(n, hidden[-1], 1))
         self.b_out = nn.Parameter(torch.empty(n, 1, 1))
         # Same init as N separate DenseMLPs: each layer's fan-in counts the raw input it reads.
         fan_ins = [self.in_dim] + [a + (self.in_dim if dense else 0) for a in hidden[:-1]]
+        w_x = torch.empty(self.in_dim, n, sum(x_widths))  # drawn (in, N, widths): the stream of earlier versions
         start = 0
         for k, w in enumerate(x_widths):
-            _uniform_(self.w_x[:, :, start:start + w], fan_ins[k], generator)
+            _uniform_(w_x[:, :, start:start + w], fan_ins[k], generator)
             start += w
+        with torch.no_grad():
+            self.w_x.copy_(w_x.transpose(0, 1))
         for k, w in enumerate(self.w_h):
             _uniform_(w, fan_ins[k + 1], generator)
         for k, b in enumerate(self.b):
@@ -122,16 +132,15 @@ class QEnsemble(nn.Module):
         for the members ``idx`` only."""
         w_x, w_h, b, w_out, b_out = self.w_x, list(self.w_h), list(self.b), self.w_out, self.b_out
         if idx is not None:
-            w_x, w_h, b, w_out, b_out = w_x[:, idx], [w[idx] for w in w_h], [v[idx] for v in b], w_out[idx], b_out[idx]
-        x = torch.cat([obs, act], -1)
-        n, width = w_x.shape[1], w_x.shape[2]
-        xw = (x @ w_x.reshape(self.in_dim, n * width)).view(-1, n, width).transpose(0, 1)  # (n, B, widths)
-        x_parts = xw.split(self.x_widths, -1)
-        h = F.relu(x_parts[0] + b[0])
+            w_x, w_h, b, w_out, b_out = w_x[idx], [w[idx] for w in w_h], [v[idx] for v in b], w_out[idx], b_out[idx]
+        low = self.matmul_dtype  # a no-op cast in float32
+        x = torch.cat([obs, act], -1).to(low)
+        x_parts = torch.matmul(x, w_x.to(low)).split(self.x_widths, -1)  # (n, B, width) each
+        h = F.relu(x_parts[0] + b[0].to(low))
         for k, w in enumerate(w_h):
-            pre = torch.baddbmm(b[k + 1], h, w)
+            pre = torch.baddbmm(b[k + 1].to(low), h, w.to(low))
             h = F.relu(pre + x_parts[k + 1] if self.dense else pre)
-        return torch.baddbmm(b_out, h, w_out).squeeze(-1)
+        return torch.baddbmm(b_out, h.float(), w_out).squeeze(-1)
 
     def load_members(self, nets: list[DenseMLP]) -> None:
         """Copy the weights of N separate DenseMLPs on [s, a] into the ensemble."""
@@ -146,7 +155,7 @@ class QEnsemble(nn.Module):
                         self.w_h[k - 1][i].copy_(w[: self.hidden[k - 1]])
                         w = w[self.hidden[k - 1]:]
                     if k == 0 or self.dense:
-                        self.w_x[:, i, start:start + w.shape[1]].copy_(w)
+                        self.w_x[i, :, start:start + w.shape[1]].copy_(w)
                         start += w.shape[1]
                     self.b[k][i, 0].copy_(layer.bias)
                 self.w_out[i].copy_(net.out.weight.T)
@@ -178,7 +187,10 @@ def polyak_(target: nn.Module, source: nn.Module, tau: float) -> None:
 
 
 def make_critic(n: int, obs_dim: int, act_dim: int, hidden, dense: bool, vectorised: bool,
-                generator: torch.Generator | None) -> nn.Module:
-    """A QEnsemble (vectorised) or a LoopQEnsemble (baseline) of n critics."""
-    cls = QEnsemble if vectorised else LoopQEnsemble
-    return cls(n, obs_dim, act_dim, hidden, dense, generator)
+                generator: torch.Generator | None, matmul_dtype: torch.dtype = torch.float32) -> nn.Module:
+    """A QEnsemble (vectorised) or a LoopQEnsemble (baseline, float32 only) of n critics."""
+    if vectorised:
+        return QEnsemble(n, obs_dim, act_dim, hidden, dense, generator, matmul_dtype)
+    if matmul_dtype != torch.float32:
+        raise ValueError("the looped baseline critic runs in float32 only; drop --precision or use --vectorised")
+    return LoopQEnsemble(n, obs_dim, act_dim, hidden, dense, generator)

@@ -63,7 +63,8 @@ class REDQ(nn.Module):
         self.generator = torch.Generator().manual_seed(seed)
         g = self.generator
         self.actor = SquashedGaussianActor(obs_dim, act_dim, cfg.hidden, cfg.dense, g)
-        self.critic = make_critic(cfg.n_critics, obs_dim, act_dim, cfg.hidden, cfg.dense, cfg.vectorised, g)
+        self.critic = make_critic(cfg.n_critics, obs_dim, act_dim, cfg.hidden, cfg.dense, cfg.vectorised, g,
+                                  cfg.matmul_dtype)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
         self.log_alpha = nn.Parameter(torch.tensor(float(np.log(cfg.init_alpha))))
         self.target_entropy = -float(act_dim) if cfg.target_entropy is None else cfg.target_entropy

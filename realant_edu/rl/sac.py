@@ -48,7 +48,7 @@ class SAC(nn.Module):
         self.generator = torch.Generator().manual_seed(seed)
         g = self.generator
         self.actor = SquashedGaussianActor(obs_dim, act_dim, cfg.hidden, cfg.dense, g)
-        self.critic = QEnsemble(2, obs_dim, act_dim, cfg.hidden, cfg.dense, g)
+        self.critic = QEnsemble(2, obs_dim, act_dim, cfg.hidden, cfg.dense, g, cfg.matmul_dtype)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
         self.log_alpha = nn.Parameter(torch.tensor(float(np.log(cfg.init_alpha))))
         self.target_entropy = -float(act_dim) if cfg.target_entropy is None else cfg.target_entropy

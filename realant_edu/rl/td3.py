@@ -49,7 +49,7 @@ class TD3(nn.Module):
         self.generator = torch.Generator().manual_seed(seed)
         g = self.generator
         self.actor = DeterministicActor(obs_dim, act_dim, cfg.hidden, cfg.dense, g)
-        self.critic = QEnsemble(2, obs_dim, act_dim, cfg.hidden, cfg.dense, g)
+        self.critic = QEnsemble(2, obs_dim, act_dim, cfg.hidden, cfg.dense, g, cfg.matmul_dtype)
         self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
         self.optimizers = {"actor": adam(self.actor.parameters(), cfg.lr),
