@@ -42,6 +42,10 @@ def test_unknown_field_is_a_clear_error():
     with pytest.raises(ValueError, match="n_target"):
         make_agent("redq", 4, 2, {"n_target": 11})
     assert from_dict(TD3Config, {"hidden": [8, 8]}).hidden == (8, 8)
+    with pytest.raises(ValueError, match=r"precision must be one of \['bfloat16', 'float32'\], got 'float16'"):
+        make_agent("td3", 4, 2, {"precision": "float16"})
+    with pytest.raises(ValueError, match="looped baseline critic runs in float32 only"):
+        make_agent("redq", 4, 2, {"precision": "bfloat16", "vectorised": False})
 
 
 def test_field_docstrings_are_the_cli_help():

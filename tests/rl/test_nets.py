@@ -61,6 +61,27 @@ def test_ensemble_subset_and_loop_baseline_agree():
     torch.testing.assert_close(loop(obs, act, idx), loop(obs, act)[idx])
 
 
+def test_bfloat16_matmuls_track_float32_and_keep_float32_weights():
+    """Mixed precision: bfloat16 keeps 8 significant bits, so Q values differ from float32 by
+    about 0.5% of their spread (rms), and the gradients point the same way."""
+    g = torch.Generator().manual_seed(2)
+    full = QEnsemble(10, OBS, ACT, generator=g)
+    mixed = QEnsemble(10, OBS, ACT, matmul_dtype=torch.bfloat16)
+    mixed.load_state_dict(full.state_dict())
+    obs, act = torch.randn(256, OBS, generator=g), torch.rand(256, ACT, generator=g) * 2 - 1
+    target = torch.randn(10, 256, generator=g)
+    q_full, q_mixed = full(obs, act), mixed(obs, act)
+    assert q_mixed.dtype == torch.float32
+    error = q_mixed - q_full
+    assert error.pow(2).mean().sqrt() < 0.01 * q_full.std() and error.abs().max() < 0.03 * q_full.std()
+    (q_full - target).pow(2).mean(1).sum().backward()
+    (q_mixed - target).pow(2).mean(1).sum().backward()
+    for (name, p_full), p_mixed in zip(full.named_parameters(), mixed.parameters()):
+        assert p_mixed.dtype == p_mixed.grad.dtype == torch.float32, name
+        cos = torch.nn.functional.cosine_similarity(p_mixed.grad.flatten(), p_full.grad.flatten(), 0)
+        assert cos > 0.995, (name, float(cos))
+
+
 def test_members_start_different_and_init_is_seeded():
     a = QEnsemble(3, OBS, ACT, generator=torch.Generator().manual_seed(3))
     b = QEnsemble(3, OBS, ACT, generator=torch.Generator().manual_seed(3))
