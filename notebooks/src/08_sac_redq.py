@@ -122,7 +122,10 @@ batch = {"obs": rng.normal(size=(256, robot.OBS_SIZE)).astype(np.float32),
          "next_obs": rng.normal(size=(256, robot.OBS_SIZE)).astype(np.float32),
          "terminated": np.zeros(256, np.float32)}
 rates = {}
-for name, agent in (("SAC", sac.SAC(robot.OBS_SIZE, robot.NUM_JOINTS)), ("REDQ", redq.REDQ(robot.OBS_SIZE, robot.NUM_JOINTS))):
+agents = {"SAC": sac.SAC(robot.OBS_SIZE, robot.NUM_JOINTS),
+          "REDQ": redq.REDQ(robot.OBS_SIZE, robot.NUM_JOINTS),
+          "REDQ, bfloat16 matmuls": redq.REDQ(robot.OBS_SIZE, robot.NUM_JOINTS, redq.REDQConfig(precision="bfloat16"))}
+for name, agent in agents.items():
     agent.update(batch)  # warm up
     n = 5 if fast_mode() else 40
     t0 = time.perf_counter()
@@ -132,6 +135,15 @@ for name, agent in (("SAC", sac.SAC(robot.OBS_SIZE, robot.NUM_JOINTS)), ("REDQ",
     per_episode = agent.cfg.updates_per_episode
     print(f"{name}: {rates[name]:.1f} updates/s -> {per_episode} updates after each episode take "
           f"{per_episode / rates[name]:.0f} s")
+
+# %% [markdown]
+# Most of an update is matrix products. `precision="bfloat16"` (`realant train --precision
+# bfloat16`) runs the critics' hidden layers in bfloat16, a 16-bit float with float32's range
+# but only 8 significant bits, while weights, gradients and Adam stay float32 (mixed
+# precision). Whether it pays depends on your CPU: with bfloat16 matrix units (Intel AMX, on
+# Xeons since Sapphire Rapids) the REDQ update ran about 1.5x faster on our 2-core
+# development machine; on a CPU without them bfloat16 is emulated and slower. Compare the
+# last two lines above on yours.
 
 # %% [markdown]
 # ## 4. Race them on walk
