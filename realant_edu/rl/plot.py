@@ -26,12 +26,15 @@ def read_csv(path: Path) -> dict[str, np.ndarray]:
 
 
 def run_label(run: Path) -> str:
-    """'<algo> <task or env id> <backend>' from a run's config.json."""
+    """'<algo> <task or env id> <backend>' from a run's config.json, with the matmul precision
+    appended where it is not float32 (runs of different precision are different curves)."""
     try:
-        t = json.loads((run / "config.json").read_text())["train"]
+        config = json.loads((run / "config.json").read_text())
+        t, precision = config["train"], config.get("agent", {}).get("precision", "float32")
     except (OSError, KeyError, json.JSONDecodeError) as err:
         raise ValueError(f"{run} is not a run folder ({err}); runs are made by `realant train`") from err
-    return f"{t['algo']} {t['env_id'] or t['task']} {'' if t['env_id'] else t['backend']}".strip()
+    label = f"{t['algo']} {t['env_id'] or t['task']} {'' if t['env_id'] else t['backend']}".strip()
+    return label if precision == "float32" else f"{label} {precision}"
 
 
 def curves(runs: list[Path], log: str = "metrics.csv", metric: str = "return") -> dict[str, dict[str, np.ndarray]]:

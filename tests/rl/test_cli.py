@@ -3,9 +3,11 @@
 import shutil
 
 import pytest
+import torch
 
 from realant_edu.cli import main
 from realant_edu.rl.plot import read_csv
+from realant_edu.rl.train import Run
 
 TINY = ["--algo", "td3", "--task", "stand", "--episodes", "2", "--random-episodes", "1", "--eval-every", "0",
         "--updates-per-episode", "5", "--hidden", "16", "16", "16", "--batch-size", "16", "--threads", "1",
@@ -33,3 +35,15 @@ def test_train_eval_plot(tmp_path, capsys):
         main(["plot", str(run), "--metric", "speed", "--out", str(out)])
     with pytest.raises(SystemExit, match="not a run folder"):
         main(["plot", str(tmp_path), "--out", str(out)])
+
+
+def test_precision_is_kept_on_resume_and_separates_curves(tmp_path):
+    full, mixed = tmp_path / "full", tmp_path / "mixed"
+    assert main(["train", "--run", str(full), *TINY]) == 0
+    assert main(["train", "--run", str(mixed), *TINY, "--precision", "bfloat16"]) == 0
+    assert main(["train", "--resume", str(mixed), "--episodes", "3", "--no-progress"]) == 0
+    assert Run.open(mixed).agent.critic.matmul_dtype == torch.bfloat16
+    out = tmp_path / "curves.png"
+    assert main(["plot", str(full), str(mixed), "--out", str(out)]) == 0
+    labels = set(read_csv(out.with_suffix(".csv"))["label"].tolist())
+    assert labels == {"td3 stand mujoco", "td3 stand mujoco bfloat16"}
