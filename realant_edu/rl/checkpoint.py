@@ -15,7 +15,8 @@ from typing import Any
 
 import torch
 
-FORMAT = "realant_edu.rl checkpoint v1"
+FORMAT = "realant_edu.rl checkpoint v2"
+FORMAT_V1 = "realant_edu.rl checkpoint v1"  # critics' w_x stored (in, N, widths); read and migrated
 
 
 def _atomic(path: Path, write) -> None:
@@ -52,9 +53,19 @@ def read_meta(stem: str | Path) -> dict[str, Any]:
         meta = json.loads(path.read_text())
     except (OSError, json.JSONDecodeError) as err:
         raise ValueError(f"cannot read checkpoint metadata {path}: {err}") from err
-    if meta.get("format") != FORMAT:
+    if meta.get("format") not in (FORMAT, FORMAT_V1):
         raise ValueError(f"{path} is not a {FORMAT!r} file (format {meta.get('format')!r})")
     return meta
+
+
+def _migrate_v1(tensors: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+    """v1 -> v2: a QEnsemble's input weights (and their Adam moments) were (in, N, widths),
+    now (N, in, widths). w_x is the critic's first parameter, so its optimiser state is index 0."""
+    out = dict(tensors)
+    for k, v in tensors.items():
+        if k.endswith("w_x") or (k.startswith("optim/critic/0/") and v.dim() == 3 and "agent/critic.w_x" in tensors):
+            out[k] = v.transpose(0, 1).contiguous()
+    return out
 
 
 def load_agent(agent: torch.nn.Module, stem: str | Path) -> dict[str, Any]:
@@ -72,6 +83,8 @@ def load_agent(agent: torch.nn.Module, stem: str | Path) -> dict[str, Any]:
         tensors = load_file(str(path))
     except (OSError, SafetensorError) as err:
         raise ValueError(f"cannot read checkpoint {path}: {err} (corrupt or truncated file?)") from err
+    if meta["format"] == FORMAT_V1:
+        tensors = _migrate_v1(tensors)
     own = agent.state_dict()
     saved = {k[len("agent/"):]: v for k, v in tensors.items() if k.startswith("agent/")}
     wrong = sorted(k for k in own.keys() | saved.keys()

@@ -56,6 +56,31 @@ def test_checkpoint_load_gives_identical_next_actions(tmp_path, algo):
         torch.testing.assert_close(p, q, rtol=0, atol=0)
 
 
+def test_a_v1_checkpoint_with_input_major_critic_weights_loads_and_continues(tmp_path):
+    """Checkpoints of realant_edu 0.1.0 stored the critics' w_x as (in, N, widths)."""
+    from safetensors.torch import load_file, save_file
+
+    agent = make_agent("redq", 116, 8, SMALL, seed=3)
+    rng = np.random.default_rng(0)
+    batch = {"obs": rng.normal(size=(32, 116)).astype(np.float32), "act": rng.uniform(-1, 1, (32, 8)).astype(np.float32),
+             "rew": rng.normal(size=32).astype(np.float32), "next_obs": rng.normal(size=(32, 116)).astype(np.float32),
+             "terminated": np.zeros(32, np.float32)}
+    for _ in range(3):
+        agent.update(batch)
+    save_agent(agent, tmp_path / "ck", "redq", dataclasses.asdict(agent.cfg))
+    tensors = load_file(str(tmp_path / "ck.safetensors"))  # rewrite it the way v1 stored it
+    for k in ("agent/critic.w_x", "agent/critic_target.w_x", "optim/critic/0/exp_avg", "optim/critic/0/exp_avg_sq"):
+        tensors[k] = tensors[k].transpose(0, 1).contiguous()
+    save_file(tensors, str(tmp_path / "ck.safetensors"))
+    meta = json.loads((tmp_path / "ck.json").read_text())
+    (tmp_path / "ck.json").write_text(json.dumps({**meta, "format": "realant_edu.rl checkpoint v1"}))
+    other = make_agent("redq", 116, 8, SMALL, seed=99)
+    load_agent(other, tmp_path / "ck")
+    agent.update(batch), other.update(batch)
+    for p, q in zip(agent.parameters(), other.parameters()):
+        torch.testing.assert_close(p, q, rtol=0, atol=0)
+
+
 def test_resume_continues_exactly_like_an_uninterrupted_run(tmp_path):
     cfg = _cfg("td3", episodes=4, eval_every=0)
     agent_cfg = {**SMALL, "updates_per_episode": 30}
