@@ -58,12 +58,16 @@ def read_meta(stem: str | Path) -> dict[str, Any]:
     return meta
 
 
-def _migrate_v1(tensors: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+def _migrate_v1(tensors: dict[str, torch.Tensor], own: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
     """v1 -> v2: a QEnsemble's input weights (and their Adam moments) were (in, N, widths),
-    now (N, in, widths). w_x is the critic's first parameter, so its optimiser state is index 0."""
+    now (N, in, widths). w_x is the critic's first parameter, so its optimiser state is index 0.
+    Decided by shape, as the last v1 files were already written member-major."""
+    w_x = own.get("critic.w_x")
+    if w_x is None or tensors.get("agent/critic.w_x", w_x).shape == w_x.shape:
+        return tensors
     out = dict(tensors)
     for k, v in tensors.items():
-        if k.endswith("w_x") or (k.startswith("optim/critic/0/") and v.dim() == 3 and "agent/critic.w_x" in tensors):
+        if k.endswith("w_x") or (k.startswith("optim/critic/0/") and v.dim() == 3):
             out[k] = v.transpose(0, 1).contiguous()
     return out
 
@@ -83,9 +87,9 @@ def load_agent(agent: torch.nn.Module, stem: str | Path) -> dict[str, Any]:
         tensors = load_file(str(path))
     except (OSError, SafetensorError) as err:
         raise ValueError(f"cannot read checkpoint {path}: {err} (corrupt or truncated file?)") from err
-    if meta["format"] == FORMAT_V1:
-        tensors = _migrate_v1(tensors)
     own = agent.state_dict()
+    if meta["format"] == FORMAT_V1:
+        tensors = _migrate_v1(tensors, own)
     saved = {k[len("agent/"):]: v for k, v in tensors.items() if k.startswith("agent/")}
     wrong = sorted(k for k in own.keys() | saved.keys()
                    if k not in own or k not in saved or own[k].shape != saved[k].shape)

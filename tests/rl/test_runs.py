@@ -68,12 +68,13 @@ def test_a_v1_checkpoint_with_input_major_critic_weights_loads_and_continues(tmp
     for _ in range(3):
         agent.update(batch)
     save_agent(agent, tmp_path / "ck", "redq", dataclasses.asdict(agent.cfg))
+    meta = json.loads((tmp_path / "ck.json").read_text())
+    (tmp_path / "ck.json").write_text(json.dumps({**meta, "format": "realant_edu.rl checkpoint v1"}))
+    load_agent(make_agent("redq", 116, 8, SMALL), tmp_path / "ck")  # the last v1 files were member-major already
     tensors = load_file(str(tmp_path / "ck.safetensors"))  # rewrite it the way v1 stored it
     for k in ("agent/critic.w_x", "agent/critic_target.w_x", "optim/critic/0/exp_avg", "optim/critic/0/exp_avg_sq"):
         tensors[k] = tensors[k].transpose(0, 1).contiguous()
     save_file(tensors, str(tmp_path / "ck.safetensors"))
-    meta = json.loads((tmp_path / "ck.json").read_text())
-    (tmp_path / "ck.json").write_text(json.dumps({**meta, "format": "realant_edu.rl checkpoint v1"}))
     other = make_agent("redq", 116, 8, SMALL, seed=99)
     load_agent(other, tmp_path / "ck")
     agent.update(batch), other.update(batch)
