@@ -1,21 +1,29 @@
 #!/bin/bash
 # Copy the logs of the results runs here and draw their curves.
 # Usage: bash docs/results/make_results.sh RUNS_DIR   (the folder the runs were made in)
+# Every run folder NAME-sSEED becomes runs/NAME-sSEED/ (config, metrics, eval); every NAME gets
+# its training and evaluation curves (seeds together), walk runs their true forward speed, and
+# each task-and-backend one figure comparing the algorithms.
 set -e
 RUNS=${1:?usage: make_results.sh RUNS_DIR}
 HERE=$(cd "$(dirname "$0")" && pwd)
 R="$(cd "$HERE/../.." && pwd)/.venv/bin/realant"
 for run in "$RUNS"/*/; do
-  name=$(basename "$run")
   [ -f "$run/config.json" ] || continue
+  name=$(basename "$run")
   mkdir -p "$HERE/runs/$name"
   cp "$run/config.json" "$run/metrics.csv" "$run/eval.csv" "$HERE/runs/$name/"
 done
-for name in td3-stand-mujoco td3-walk-mujoco redq-walk-mujoco; do
-  runs=$(ls -d "$HERE"/runs/$name-s* 2>/dev/null) || continue
-  [ -n "$runs" ] || continue
-  $R plot $runs --out "$HERE/$name.png" --title "$name: training episodes (mean; band min-max over seeds)"
-  $R plot $runs --eval --out "$HERE/$name-eval.png" --title "$name: deterministic evaluation (3 episodes each)"
-  case $name in *walk*) $R plot $runs --eval --metric true_speed --out "$HERE/$name-eval-speed.png" \
+cd "$HERE"
+for name in $(ls runs | sed 's/-s[0-9]*$//' | sort -u); do
+  $R plot runs/$name-s* --out $name.png --title "$name: training episodes (mean; band min-max over seeds)"
+  $R plot runs/$name-s* --eval --out $name-eval.png --title "$name: deterministic evaluation (3 episodes each)"
+  case $name in *walk*) $R plot runs/$name-s* --eval --metric true_speed --out $name-eval-speed.png \
       --title "$name: true forward speed in evaluation, m/s (goal 0.06)";; esac
+done
+# One figure per task and backend with every algorithm (bfloat16 runs; the float32 ones have their own).
+for setting in $(ls runs | grep -v float32 | sed -E 's/^[a-z0-9]+-//; s/-s[0-9]*$//' | sort -u); do
+  metric=return; case $setting in walk*) metric=true_speed;; esac
+  $R plot $(ls -d runs/*-$setting-s* | grep -v float32) --eval --metric $metric --out compare-$setting.png \
+    --title "$setting: REDQ, TD3 and SAC, deterministic evaluation $metric"
 done
