@@ -132,7 +132,7 @@ def run_plot(args: argparse.Namespace) -> int:
     except ValueError as err:
         raise SystemExit(str(err)) from None
     for label, c in data.items():
-        print(f"{label}: {int(c['seeds'][0])} seed(s), {len(c['episode'])} episodes, last mean {args.metric} "
+        print(f"{label}: {int(c['seeds'][0])} seed(s), to episode {int(c['episode'][-1])}, last mean {args.metric} "
               f"{c['mean'][-1]:.3f}")
     print(f"wrote {args.out} and {args.out.with_suffix('.csv')}")
     return 0

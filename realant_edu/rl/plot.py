@@ -75,7 +75,7 @@ def plot_runs(runs: list[Path], out: Path, metric: str = "return", log: str = "m
         for ax, x in zip(axes, ("episode", "minutes")):
             seeds = int(c["seeds"][0])
             ax.plot(c[x], c["mean"], label=f"{label} ({seeds} seed{'s' if seeds > 1 else ''}, "
-                                           f"{len(c['episode'])} ep)" if x == "episode" else None)
+                                           f"to episode {int(c['episode'][-1])})" if x == "episode" else None)
             ax.fill_between(c[x], c["min"], c["max"], alpha=0.25)
     axes[0].set_xlabel("episode")
     axes[1].set_xlabel("minutes of robot experience")
