@@ -95,8 +95,9 @@ class QEnsemble(nn.Module):
 
     ``matmul_dtype=torch.bfloat16`` runs the hidden layers' matmuls in bfloat16 (mixed
     precision: the weights, their gradients, Adam and the output layer stay float32). On CPUs
-    with bfloat16 matrix units (Intel AMX, AVX512-BF16) that is several times faster than
-    float32; on others it is slower. ``benchmarks/bench_updates.py`` measures both.
+    with bfloat16 matrix units (Intel AMX) those matmuls run about 3.5x faster than float32 and
+    the whole REDQ update about 1.5x; on CPUs without them bfloat16 is slower.
+    ``benchmarks/bench_updates.py`` measures both.
     """
 
     def __init__(self, n: int, obs_dim: int, act_dim: int, hidden=(256, 256, 256), dense=True,
