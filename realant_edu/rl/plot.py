@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 from collections import defaultdict
 from pathlib import Path
@@ -26,15 +27,22 @@ def read_csv(path: Path) -> dict[str, np.ndarray]:
 
 
 def run_label(run: Path) -> str:
-    """'<algo> <task or env id> <backend>' from a run's config.json, with the matmul precision
-    appended where it is not float32 (runs of different precision are different curves)."""
+    """'<algo> <task or env id> <backend>' from a run's config.json, then the matmul precision
+    where it is not float32 and every other agent field that differs from the algorithm's
+    default (runs that differ are different curves, never seeds of one)."""
+    from realant_edu.rl.train import ALGOS
+
     try:
         config = json.loads((run / "config.json").read_text())
-        t, precision = config["train"], config.get("agent", {}).get("precision", "float32")
+        t, agent = config["train"], config.get("agent", {})
+        defaults = json.loads(json.dumps(dataclasses.asdict(ALGOS[t["algo"]][1]())))  # tuples as lists
     except (OSError, KeyError, json.JSONDecodeError) as err:
         raise ValueError(f"{run} is not a run folder ({err}); runs are made by `realant train`") from err
-    label = f"{t['algo']} {t['env_id'] or t['task']} {'' if t['env_id'] else t['backend']}".strip()
-    return label if precision == "float32" else f"{label} {precision}"
+    parts = [t["algo"], t["env_id"] or t["task"], "" if t["env_id"] else t["backend"]]
+    if agent.get("precision", "float32") != "float32":
+        parts.append(agent["precision"])
+    parts += [f"{k}={v}" for k, v in agent.items() if k != "precision" and k in defaults and v != defaults[k]]
+    return " ".join(p for p in parts if p)
 
 
 def curves(runs: list[Path], log: str = "metrics.csv", metric: str = "return") -> dict[str, dict[str, np.ndarray]]:

@@ -46,4 +46,5 @@ def test_precision_is_kept_on_resume_and_separates_curves(tmp_path):
     out = tmp_path / "curves.png"
     assert main(["plot", str(full), str(mixed), "--out", str(out)]) == 0
     labels = set(read_csv(out.with_suffix(".csv"))["label"].tolist())
-    assert labels == {"td3 stand mujoco", "td3 stand mujoco bfloat16"}
+    assert labels == {"td3 stand mujoco hidden=[16, 16, 16] batch_size=16 updates_per_episode=5",
+                      "td3 stand mujoco bfloat16 hidden=[16, 16, 16] batch_size=16 updates_per_episode=5"}
