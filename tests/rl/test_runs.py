@@ -36,13 +36,18 @@ def test_smoke_run_of_each_learner(tmp_path, algo):
         assert torch.isfinite(p).all()
 
 
+def _batch(rng):
+    """A random batch of 32 RealAnt-sized transitions."""
+    return {"obs": rng.normal(size=(32, 116)).astype(np.float32), "act": rng.uniform(-1, 1, (32, 8)).astype(np.float32),
+            "rew": rng.normal(size=32).astype(np.float32), "next_obs": rng.normal(size=(32, 116)).astype(np.float32),
+            "terminated": np.zeros(32, np.float32)}
+
+
 @pytest.mark.parametrize("algo", ["td3", "redq"])
 def test_checkpoint_load_gives_identical_next_actions(tmp_path, algo):
     agent = make_agent(algo, 116, 8, SMALL, seed=3)
     rng = np.random.default_rng(0)
-    batch = {"obs": rng.normal(size=(32, 116)).astype(np.float32), "act": rng.uniform(-1, 1, (32, 8)).astype(np.float32),
-             "rew": rng.normal(size=32).astype(np.float32), "next_obs": rng.normal(size=(32, 116)).astype(np.float32),
-             "terminated": np.zeros(32, np.float32)}
+    batch = _batch(rng)
     for _ in range(25):  # optimiser moments and step counts are non-trivial
         agent.update(batch)
     save_agent(agent, tmp_path / "ck", algo, dataclasses.asdict(agent.cfg))
@@ -62,9 +67,7 @@ def test_a_v1_checkpoint_with_input_major_critic_weights_loads_and_continues(tmp
 
     agent = make_agent("redq", 116, 8, SMALL, seed=3)
     rng = np.random.default_rng(0)
-    batch = {"obs": rng.normal(size=(32, 116)).astype(np.float32), "act": rng.uniform(-1, 1, (32, 8)).astype(np.float32),
-             "rew": rng.normal(size=32).astype(np.float32), "next_obs": rng.normal(size=(32, 116)).astype(np.float32),
-             "terminated": np.zeros(32, np.float32)}
+    batch = _batch(rng)
     for _ in range(3):
         agent.update(batch)
     save_agent(agent, tmp_path / "ck", "redq", dataclasses.asdict(agent.cfg))
