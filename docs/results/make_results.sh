@@ -21,14 +21,18 @@ for name in $(ls runs | sed 's/-s[0-9]*$//' | sort -u); do
   case $name in *walk*) $R plot runs/$name-s* --eval --metric true_speed --out $name-eval-speed.png \
       --title "$name: true forward speed in evaluation, m/s (goal 0.06)";; esac
 done
-# One figure per task and backend with every algorithm (default-config bfloat16 runs only).
-for setting in $(ls runs | grep -v -e float32 -e alpha | sed -E 's/^[a-z0-9]+-//; s/-s[0-9]*$//' | sort -u); do
+# One figure per task and backend with every algorithm: the runs named ALGO-TASK-BACKEND-sSEED
+# (default config; a variant adds a part to the name, e.g. -float32 or -alpha0.05).
+for setting in $(ls runs | grep -E '^[a-z0-9]+-[a-z]+-[a-z]+-s[0-9]+$' | sed -E 's/^[a-z0-9]+-//; s/-s[0-9]+$//' | sort -u); do
   metric=return; case $setting in walk*) metric=true_speed;; esac
-  $R plot $(ls -d runs/*-$setting-s*) --eval --metric $metric --out compare-$setting.png \
-    --title "$setting: REDQ, TD3 and SAC, deterministic evaluation $metric"
+  $R plot $(ls -d runs/*-$setting-s* | grep -E "^runs/[a-z0-9]+-$setting-s[0-9]+$") --eval --metric $metric \
+    --out compare-$setting.png --title "$setting: REDQ, TD3 and SAC, deterministic evaluation $metric"
 done
-# The temperature experiment: SAC walk from the default initial alpha (1) and from 0.05.
-if [ -d runs/sac-walk-mujoco-alpha0.05-s0 ]; then
-  $R plot runs/sac-walk-mujoco-s0 runs/sac-walk-mujoco-alpha0.05-s0 --eval --metric true_speed \
-    --out init-alpha-sac-walk-mujoco.png --title "SAC walk: initial temperature 1 (default) vs 0.05, evaluation speed m/s"
-fi
+# Each variant NAME-VARIANT beside its default-config NAME, where both were run.
+for variant in $(ls runs | sed 's/-s[0-9]*$//' | sort -u | grep -E '^[a-z0-9]+-[a-z]+-[a-z]+-.+$'); do
+  base=${variant%-*}
+  ls -d runs/$base-s[0-9]* > /dev/null 2>&1 || continue
+  metric=return; case $base in *walk*) metric=true_speed;; esac
+  $R plot runs/$base-s[0-9]* runs/$variant-s[0-9]* --eval --metric $metric --out variant-$variant.png \
+    --title "$base: default config vs ${variant##*-}, deterministic evaluation $metric"
+done
