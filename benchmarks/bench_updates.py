@@ -24,13 +24,14 @@ import time
 import numpy as np
 import torch
 
+from realant_edu import robot
 from realant_edu.rl.buffer import ReplayBuffer
 from realant_edu.rl.common import as_tensors
 from realant_edu.rl.redq import REDQ, REDQConfig, redq_target
 from realant_edu.rl.sac import SAC, SACConfig
 from realant_edu.rl.td3 import TD3, TD3Config
 
-OBS, ACT, BATCH = 116, 8, 256  # RealAnt: 4 stacked 29-value frames, 8 servos
+OBS, ACT, BATCH = robot.OBS_SIZE, robot.NUM_JOINTS, 256  # RealAnt: 4 stacked 29-value frames, 8 servos
 
 
 class StraightforwardREDQ(REDQ):
