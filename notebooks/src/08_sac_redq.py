@@ -42,7 +42,10 @@ torch.set_num_threads(threads)
 #
 # Note that $a'$ is *sampled* from the current policy (there is no target actor), and
 # $-\log\pi$ is large when the policy is spread out. The temperature $\alpha$ is learned too,
-# to keep the entropy near a target ($-8$ for 8 actions).
+# to keep the entropy near a target ($-8$ for 8 actions). Ours starts at $\alpha = 0.05$, not
+# at 1 as most SAC code does: walking at 0.06 m/s earns only 0.06 a step, while the entropy
+# bonus starts near $8\alpha$, and the temperature cools slowly (Adam moves $\log\alpha$ by
+# about its learning rate a step). From $\alpha = 1$ our SAC stood still for 50 episodes.
 #
 # **Exercise 08.1.** Write `my_soft_target(rew, terminated, next_q, next_log_pi, alpha, gamma)`:
 # tensors of shape (B,) except `next_q`, (2, B).

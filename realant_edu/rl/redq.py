@@ -6,8 +6,9 @@ SAC-based, as in the REDQ paper (Alg. 2), not TD3-based as in the RealAnt reposi
   evaluated), minus the entropy term;
 - a high update-to-data ratio (2000 updates per 200-step episode, UTD 10);
 - the actor maximises the MEAN of all N critics, and is updated once every
-  ``policy_delay`` critic updates (REDQ code: once per G = 20);
-- SAC's automatic temperature.
+  ``policy_delay`` critic updates: 10, once per environment step at UTD 10, as the REDQ code's
+  once per G = 20 at UTD 20;
+- SAC's automatic temperature, started at alpha = 0.05 instead of 1 (see ``SACConfig``).
 """
 
 from __future__ import annotations
@@ -31,10 +32,10 @@ class REDQConfig(AgentConfig):
     """N, critics in the ensemble"""
     n_target: int = 2
     """M, target critics sampled at random for the min in the target"""
-    policy_delay: int = 20
-    """update the actor and temperature once every this many critic updates"""
-    init_alpha: float = 1.0
-    """initial temperature alpha"""
+    policy_delay: int = 10
+    """update the actor and temperature once every this many critic updates (10: once per env step)"""
+    init_alpha: float = 0.05
+    """initial temperature alpha (0.05, not 1: see SACConfig)"""
     target_entropy: float | None = None
     """entropy target of the temperature loss; None means -act_dim"""
     vectorised: bool = True

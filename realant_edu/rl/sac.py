@@ -21,9 +21,15 @@ from realant_edu.rl.nets import QEnsemble, SquashedGaussianActor, polyak_
 
 @dataclass
 class SACConfig(AgentConfig):
-    """SAC hyperparameters (Haarnoja et al. 2018, with the RealAnt paper's Adam 3e-4, batch 256)."""
+    """SAC hyperparameters (Haarnoja et al. 2018, with the RealAnt paper's Adam 3e-4, batch 256).
 
-    init_alpha: float = 1.0
+    The temperature starts at 0.05, not at 1 as in most SAC code: the robot's rewards are a few
+    hundredths a step (a walk at 0.06 m/s earns 0.06), so alpha * entropy (about 8 alpha at first)
+    would outweigh them for ~80 episodes while Adam walks log alpha down at ~3e-4 a step. Measured
+    in docs/results: SAC walk from alpha 1 stood still to episode 50, from 0.05 it walked by 30.
+    """
+
+    init_alpha: float = 0.05
     """initial temperature alpha (log alpha starts at log of this)"""
     target_entropy: float | None = None
     """entropy target of the temperature loss; None means -act_dim"""

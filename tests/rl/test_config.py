@@ -4,6 +4,7 @@ import argparse
 import dataclasses
 
 import pytest
+from realant_edu import robot
 
 from realant_edu.rl.cli import configure_train
 from realant_edu.rl.config import field_docs, from_dict
@@ -28,6 +29,8 @@ def test_paper_defaults():
     assert TD3Config().updates_per_episode == SACConfig().updates_per_episode == 200
     r = REDQConfig()
     assert (r.n_critics, r.n_target, r.updates_per_episode) == (10, 2, 2000)
+    assert r.policy_delay == r.updates_per_episode // robot.EPISODE_STEPS  # actor and temperature once per env step
+    assert SACConfig().init_alpha == r.init_alpha == 0.05  # the small rewards: see SACConfig
     t = TrainConfig()
     assert (t.random_episodes, t.latency_steps, t.xyz_noise, t.rpy_noise) == (10, 2, 0.01, 0.01)
 
