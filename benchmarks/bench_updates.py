@@ -1,7 +1,7 @@
 """Updates per second of TD3, SAC and REDQ on this CPU, and REDQ against looped baselines.
 
 Prints figures; asserts nothing. Two baselines, measured in the same process, interleaved
-with ours (same math, same batch, same policy delay 20):
+with ours (same math, same batch, same policy delay):
 - "straightforward": the way most REDQ implementations (the authors' redq_sac.py included)
   do it: 10 separately stored Q networks run in a Python loop, one Adam per network, and a
   Python loop over parameters for the Polyak update;
@@ -132,7 +132,7 @@ def main() -> None:
         "TD3, bfloat16 matmuls": TD3(OBS, ACT, TD3Config(precision="bfloat16")),
         "SAC (2 critics)": SAC(OBS, ACT, SACConfig()),
         "SAC, bfloat16 matmuls": SAC(OBS, ACT, SACConfig(precision="bfloat16")),
-        "REDQ (10 critics, vectorised, policy delay 20)": REDQ(OBS, ACT, REDQConfig()),
+        f"REDQ (10 critics, vectorised, policy delay {REDQConfig().policy_delay})": REDQ(OBS, ACT, REDQConfig()),
         "REDQ, bfloat16 matmuls (--precision bfloat16)": REDQ(OBS, ACT, REDQConfig(precision="bfloat16")),
         "REDQ baseline: loop, fused optimiser": REDQ(OBS, ACT, REDQConfig(vectorised=False)),
         "REDQ baseline: straightforward (loops, 10 Adams)": StraightforwardREDQ(OBS, ACT, REDQConfig()),

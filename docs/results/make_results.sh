@@ -15,6 +15,7 @@ for run in "$RUNS"/*/; do
   cp "$run/config.json" "$run/metrics.csv" "$run/eval.csv" "$HERE/runs/$name/"
 done
 cd "$HERE"
+rm -f ./*.png ./*.csv  # every figure here is drawn from runs/: no stale one survives a rename
 for name in $(ls runs | sed 's/-s[0-9]*$//' | sort -u); do
   $R plot runs/$name-s* --out $name.png --title "$name: training episodes (mean; band min-max over seeds)"
   $R plot runs/$name-s* --eval --out $name-eval.png --title "$name: deterministic evaluation (3 episodes each)"
