@@ -64,6 +64,6 @@ def test_redq_agent_min_over_a_random_pair_of_distinct_critics():
         y = agent.target(b, subset)
         agent.generator.set_state(gen_state)  # replay the same next action sample
         _, log_pi = agent.actor(b["next_obs"], generator=agent.generator)
-        expected = b["rew"] + 0.99 * (1 - b["terminated"]) * (10 + subset.min() - 1.0 * log_pi)
+        expected = b["rew"] + 0.99 * (1 - b["terminated"]) * (10 + subset.min() - agent.cfg.init_alpha * log_pi)
         torch.testing.assert_close(y, expected)
     assert len(seen) >= 8  # the subset really is random over the ensemble
