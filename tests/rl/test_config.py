@@ -4,8 +4,8 @@ import argparse
 import dataclasses
 
 import pytest
-from realant_edu import robot
 
+from realant_edu import robot
 from realant_edu.rl.cli import configure_train
 from realant_edu.rl.config import field_docs, from_dict
 from realant_edu.rl.redq import REDQConfig
