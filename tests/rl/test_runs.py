@@ -7,10 +7,12 @@ import numpy as np
 import pytest
 import torch
 
+from realant_edu import robot
 from realant_edu.rl.checkpoint import load_agent, save_agent
 from realant_edu.rl.plot import read_csv
 from realant_edu.rl.train import Run, TrainConfig, make_agent
 
+OBS, ACT = robot.OBS_SIZE, robot.NUM_JOINTS
 SMALL = {"hidden": [32, 32, 32], "batch_size": 32}
 
 
@@ -38,22 +40,22 @@ def test_smoke_run_of_each_learner(tmp_path, algo):
 
 def _batch(rng):
     """A random batch of 32 RealAnt-sized transitions."""
-    return {"obs": rng.normal(size=(32, 116)).astype(np.float32), "act": rng.uniform(-1, 1, (32, 8)).astype(np.float32),
-            "rew": rng.normal(size=32).astype(np.float32), "next_obs": rng.normal(size=(32, 116)).astype(np.float32),
+    return {"obs": rng.normal(size=(32, OBS)).astype(np.float32), "act": rng.uniform(-1, 1, (32, ACT)).astype(np.float32),
+            "rew": rng.normal(size=32).astype(np.float32), "next_obs": rng.normal(size=(32, OBS)).astype(np.float32),
             "terminated": np.zeros(32, np.float32)}
 
 
 @pytest.mark.parametrize("algo", ["td3", "redq"])
 def test_checkpoint_load_gives_identical_next_actions(tmp_path, algo):
-    agent = make_agent(algo, 116, 8, SMALL, seed=3)
+    agent = make_agent(algo, OBS, ACT, SMALL, seed=3)
     rng = np.random.default_rng(0)
     batch = _batch(rng)
     for _ in range(25):  # optimiser moments and step counts are non-trivial
         agent.update(batch)
     save_agent(agent, tmp_path / "ck", algo, dataclasses.asdict(agent.cfg))
-    other = make_agent(algo, 116, 8, SMALL, seed=99)
+    other = make_agent(algo, OBS, ACT, SMALL, seed=99)
     load_agent(other, tmp_path / "ck")
-    obs = rng.normal(size=116).astype(np.float32)
+    obs = rng.normal(size=OBS).astype(np.float32)
     np.testing.assert_array_equal(other.act(obs, deterministic=True), agent.act(obs, deterministic=True))
     np.testing.assert_array_equal(other.act(obs), agent.act(obs))  # exploration noise: same generator state
     agent.update(batch), other.update(batch)  # and the next update is the same
@@ -65,7 +67,7 @@ def test_a_v1_checkpoint_with_input_major_critic_weights_loads_and_continues(tmp
     """Checkpoints of realant_edu 0.1.0 stored the critics' w_x as (in, N, widths)."""
     from safetensors.torch import load_file, save_file
 
-    agent = make_agent("redq", 116, 8, SMALL, seed=3)
+    agent = make_agent("redq", OBS, ACT, SMALL, seed=3)
     rng = np.random.default_rng(0)
     batch = _batch(rng)
     for _ in range(3):
@@ -73,12 +75,12 @@ def test_a_v1_checkpoint_with_input_major_critic_weights_loads_and_continues(tmp
     save_agent(agent, tmp_path / "ck", "redq", dataclasses.asdict(agent.cfg))
     meta = json.loads((tmp_path / "ck.json").read_text())
     (tmp_path / "ck.json").write_text(json.dumps({**meta, "format": "realant_edu.rl checkpoint v1"}))
-    load_agent(make_agent("redq", 116, 8, SMALL), tmp_path / "ck")  # the last v1 files were member-major already
+    load_agent(make_agent("redq", OBS, ACT, SMALL), tmp_path / "ck")  # the last v1 files were member-major already
     tensors = load_file(str(tmp_path / "ck.safetensors"))  # rewrite it the way v1 stored it
     for k in ("agent/critic.w_x", "agent/critic_target.w_x", "optim/critic/0/exp_avg", "optim/critic/0/exp_avg_sq"):
         tensors[k] = tensors[k].transpose(0, 1).contiguous()
     save_file(tensors, str(tmp_path / "ck.safetensors"))
-    other = make_agent("redq", 116, 8, SMALL, seed=99)
+    other = make_agent("redq", OBS, ACT, SMALL, seed=99)
     load_agent(other, tmp_path / "ck")
     agent.update(batch), other.update(batch)
     for p, q in zip(agent.parameters(), other.parameters()):
@@ -94,7 +96,7 @@ def test_resume_continues_exactly_like_an_uninterrupted_run(tmp_path):
     part.train(progress=False)
     resumed = Run.open(tmp_path / "part", episodes=4)
     resumed.train(progress=False)
-    obs = np.linspace(-1, 1, 116).astype(np.float32)
+    obs = np.linspace(-1, 1, OBS).astype(np.float32)
     np.testing.assert_array_equal(resumed.agent.act(obs, True), whole.agent.act(obs, True))
     a = read_csv(tmp_path / "whole" / "metrics.csv")
     b = read_csv(tmp_path / "part" / "metrics.csv")
@@ -159,16 +161,16 @@ def test_bad_input_errors(tmp_path):
         Run.create(tmp_path / "y", cfg, {"n_critics": 3})
     assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
     # A checkpoint of another architecture: a clear error naming the tensors that differ.
-    other = make_agent("td3", 116, 8, {"hidden": [64, 64, 64]})
+    other = make_agent("td3", OBS, ACT, {"hidden": [64, 64, 64]})
     with pytest.raises(ValueError, match="does not fit this TD3.*build the agent with the checkpoint's config"):
         load_agent(other, tmp_path / "r" / "checkpoint")
     with pytest.raises(ValueError, match="does not fit this REDQ"):
-        load_agent(make_agent("redq", 116, 8, SMALL), tmp_path / "r" / "checkpoint")
+        load_agent(make_agent("redq", OBS, ACT, SMALL), tmp_path / "r" / "checkpoint")
     # A corrupt or truncated file.
     ck = tmp_path / "r" / "checkpoint.safetensors"
     ck.write_bytes(ck.read_bytes()[:1000])
     with pytest.raises(ValueError, match="corrupt or truncated"):
-        load_agent(make_agent("td3", 116, 8, SMALL), tmp_path / "r" / "checkpoint")
+        load_agent(make_agent("td3", OBS, ACT, SMALL), tmp_path / "r" / "checkpoint")
     (tmp_path / "r" / "checkpoint.json").write_text("{not json")
     with pytest.raises(ValueError, match="cannot read checkpoint metadata"):
-        load_agent(make_agent("td3", 116, 8, SMALL), tmp_path / "r" / "checkpoint")
+        load_agent(make_agent("td3", OBS, ACT, SMALL), tmp_path / "r" / "checkpoint")
