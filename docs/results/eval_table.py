@@ -1,6 +1,6 @@
 """Write the evaluation tables of docs/results/README.md from runs/*/eval.csv.
 
-Usage: python docs/results/eval_table.py   (make_results.sh runs it after copying the logs)
+Usage: .venv/bin/python docs/results/eval_table.py   (make_results.sh runs it after copying the logs)
 
 Deterministic evaluation metric (walk: true forward speed, m/s; the other tasks: return) every
 10 episodes, in two tables that replace the lines between their marker comments in README.md:
@@ -11,12 +11,13 @@ Deterministic evaluation metric (walk: true forward speed, m/s; the other tasks:
 
 from __future__ import annotations
 
-import csv
 import json
 import re
 from collections import defaultdict
-from statistics import fmean
 from pathlib import Path
+from statistics import fmean
+
+from realant_edu.rl.plot import read_csv
 
 HERE = Path(__file__).resolve().parent
 EPISODES = range(10, 101, 10)
@@ -30,11 +31,9 @@ def read_run(run: Path) -> tuple[str, str, dict[int, float], int]:
     """(task, metric, {episode: metric}, training episodes done) of a run folder."""
     task = json.loads((run / "config.json").read_text())["train"]["task"]
     metric = "true_speed" if task == "walk" else "return"
-    with open(run / "eval.csv", newline="") as f:
-        evals = {int(float(r["episode"])): float(r[metric]) for r in csv.DictReader(f)}
-    with open(run / "metrics.csv", newline="") as f:
-        done = sum(1 for _ in csv.DictReader(f))
-    return task, metric, evals, done
+    evals = read_csv(run / "eval.csv")  # {} before the first evaluation
+    by_episode = {int(e): float(v) for e, v in zip(evals["episode"], evals[metric])} if evals else {}
+    return task, metric, by_episode, len(read_csv(run / "metrics.csv").get("episode", ()))
 
 
 def cells(task: str, values: dict[int, float]) -> str:

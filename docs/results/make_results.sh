@@ -37,5 +37,5 @@ for variant in $(ls runs | sed 's/-s[0-9]*$//' | sort -u | grep -E '^[a-z0-9]+-[
   $R plot runs/$base-s[0-9]* runs/$variant-s[0-9]* --eval --metric $metric --out variant-$variant.png \
     --title "$base: default config vs ${variant##*-}, deterministic evaluation $metric"
 done
-# The evaluation table of README.md, from the same logs.
-python3 "$HERE/eval_table.py"
+# The evaluation tables of README.md, from the same logs.
+"$(dirname "$R")/python" "$HERE/eval_table.py"
