@@ -48,7 +48,16 @@ def as_tensors(batch: dict[str, np.ndarray]) -> dict[str, torch.Tensor]:
 
 
 def adam(params, lr: float) -> torch.optim.Adam:
-    """Adam with the fused CPU kernel (measured the same or faster than foreach here)."""
+    """Adam with the fused CPU kernel (measured the same or faster than foreach here).
+
+    Also turns on flush-to-zero for denormal floats, for the whole process: after some
+    thousand updates many of Adam's second moments (squared gradients of weights that barely
+    matter) fall below float32's smallest normal number, 1.2e-38, and denormal arithmetic is
+    slow on x86 CPUs. A REDQ stand run at episode 19 (666k of the critics' 4.5M optimiser
+    values denormal) did 12.3 updates/s on one thread, 23.3 with denormals flushed to zero;
+    the change in the numbers is below 1e-38.
+    """
+    torch.set_flush_denormal(True)
     return torch.optim.Adam(params, lr=lr, fused=True)
 
 

@@ -1,0 +1,88 @@
+"""Update speed of a trained agent with denormal floats kept, and flushed to zero.
+
+Prints figures; asserts nothing. Loads the checkpoint and replay buffer of a run folder
+(read only) afresh for every measurement, so both settings start from the same state; the
+agents' Adam factory (``rl.common.adam``) turns flushing on, so the "kept" rows turn it off
+after loading. Interleaved rounds, as bench_updates.py does.
+
+    .venv/bin/python benchmarks/bench_denormals.py RUN_FOLDER --threads 1
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from realant_edu.rl.buffer import ReplayBuffer
+from realant_edu.rl.checkpoint import load_agent
+from realant_edu.rl.train import make_agent
+
+TINY = torch.finfo(torch.float32).tiny  # smallest normal float32, 1.2e-38
+
+
+def load(run: Path):
+    """The run's agent at its checkpoint and its replay buffer."""
+    saved = json.loads((run / "config.json").read_text())
+    buf = ReplayBuffer.load(run / "replay.npz")
+    agent = make_agent(saved["train"]["algo"], buf.obs_dim, buf.act_dim, saved["agent"], saved["train"]["seed"])
+    load_agent(agent, run / "checkpoint")
+    return agent, buf
+
+
+def denormal_share(agent) -> tuple[int, int]:
+    """(denormal values, all values) in the optimisers' state."""
+    d = n = 0
+    for opt in agent.optimizers.values():
+        for state in opt.state.values():
+            for v in state.values():
+                if torch.is_tensor(v) and v.numel() > 1:
+                    d += int(((v != 0) & (v.abs() < TINY)).sum())
+                    n += v.numel()
+    return d, n
+
+
+def rate(run: Path, flush: bool, n: int) -> float:
+    """Updates per second over n updates from the checkpoint."""
+    agent, buf = load(run)
+    torch.set_flush_denormal(flush)
+    rng = np.random.default_rng(0)
+    t0 = time.perf_counter()
+    for _ in range(n):
+        agent.update(buf.sample(agent.cfg.batch_size, rng))
+    return n / (time.perf_counter() - t0)
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("run", type=Path, help="a run folder made by `realant train`")
+    p.add_argument("--threads", type=int, default=1, help="torch.set_num_threads")
+    p.add_argument("--updates", type=int, default=100, help="updates per measurement")
+    p.add_argument("--rounds", type=int, default=3, help="interleaved rounds of kept vs flushed")
+    args = p.parse_args()
+    torch.set_num_threads(args.threads)
+    agent, _ = load(args.run)
+    torch.set_flush_denormal(False)  # else denormal inputs read as zero, and none are counted
+    d, n = denormal_share(agent)
+    meta = json.loads((args.run / "checkpoint.json").read_text())
+    print(f"{args.run}: episode {meta['loop']['episodes_done']}, {d} of {n} optimiser values denormal "
+          f"({100 * d / n:.1f}%); {args.threads} thread(s), {args.updates} updates a measurement\n")
+    rates = {False: [], True: []}
+    for _ in range(args.rounds):
+        for flush in rates:
+            rates[flush].append(rate(args.run, flush, args.updates))
+    print("| denormals | updates/s (median; min-max) |")
+    print("|---|---|")
+    for flush, r in rates.items():
+        r = sorted(r)
+        print(f"| {'flushed to zero' if flush else 'kept'} | {np.median(r):.1f} ({r[0]:.1f}-{r[-1]:.1f}) |")
+    ratio = np.median(rates[True]) / np.median(rates[False])
+    print(f"\nflushed / kept: {ratio:.2f}x")
+
+
+if __name__ == "__main__":
+    main()
