@@ -35,7 +35,7 @@ class REDQConfig(AgentConfig):
     policy_delay: int = 10
     """update the actor and temperature once every this many critic updates (10: once per env step)"""
     init_alpha: float = 0.05
-    """initial temperature alpha (0.05, not 1: see SACConfig)"""
+    """initial temperature alpha (0.05, not 1: see SACConfig); runs of stand and sleep default to 0.0005"""
     target_entropy: float | None = None
     """entropy target of the temperature loss; None means -act_dim"""
     vectorised: bool = True

@@ -27,11 +27,12 @@ class SACConfig(AgentConfig):
     hundredths a step (a walk at 0.06 m/s earns 0.06), so alpha * entropy (about 8 alpha at first)
     would outweigh them for ~80 episodes while Adam walks log alpha down at ~3e-4 a step. Measured
     in docs/results: SAC walk from alpha 1 stood still to episode 50 and never reached 0.06 m/s;
-    from 0.05 its 3 seeds averaged 0.064 m/s at episode 60 and 0.103 at 90.
+    from 0.05 its 3 seeds averaged 0.064 m/s at episode 60 and 0.103 at 90. Stand and sleep,
+    whose rewards are a hundredth of walk's, start at 0.0005 (``rl.train.TASK_INIT_ALPHA``).
     """
 
     init_alpha: float = 0.05
-    """initial temperature alpha (log alpha starts at log of this)"""
+    """initial temperature alpha (log alpha starts at log of this); runs of stand and sleep default to 0.0005"""
     target_entropy: float | None = None
     """entropy target of the temperature loss; None means -act_dim"""
 

@@ -42,6 +42,13 @@ ALGOS: dict[str, tuple[type, type]] = {"td3": (TD3, TD3Config), "sac": (SAC, SAC
 TASKS = ("stand", "sleep", "turn", "walk")
 METRICS = ("episode", "env_steps", "minutes", "return", "true_distance", "true_yaw_turned", "update_time_s", "random")
 EVALS = ("episode", "env_steps", "minutes", "return", "true_distance", "true_yaw_turned", "true_speed")
+TASK_INIT_ALPHA = {"stand": 5e-4, "sleep": 5e-4}
+"""SAC's and REDQ's initial temperature for the tasks where it is not the configs' 0.05 (walk,
+turn). The temperature is in the reward's units, and the squared heights of stand and sleep
+(m^2) are about a hundredth of walk's speeds (m/s); Adam moves log alpha by only ~3e-4 an
+update, so alpha cannot get there by itself in 60 episodes. Measured in docs/results: REDQ
+stand from 0.05 kept a near-random policy (action std 0.6) and returned -0.10 and -0.08 at
+episode 60; from 0.0005 it returned -0.030 at episode 20."""
 
 
 @dataclass
@@ -84,6 +91,14 @@ def make_agent(algo: str, obs_dim: int, act_dim: int, agent_cfg: dict[str, Any] 
         raise ValueError(f"unknown algo {algo!r}; choose one of {sorted(ALGOS)}")
     cls, cfg_cls = ALGOS[algo]
     return cls(obs_dim, act_dim, from_dict(cfg_cls, agent_cfg or {}), seed=seed)
+
+
+def task_agent_defaults(cfg: TrainConfig) -> dict[str, Any]:
+    """Agent fields whose default depends on the task (given fields override them)."""
+    fields = {f.name for f in dataclasses.fields(ALGOS[cfg.algo][1])} if cfg.algo in ALGOS else set()
+    if "init_alpha" in fields and cfg.env_id is None and cfg.task in TASK_INIT_ALPHA:
+        return {"init_alpha": TASK_INIT_ALPHA[cfg.task]}
+    return {}
 
 
 def make_env(cfg: TrainConfig):
@@ -143,12 +158,17 @@ class Run:
     @classmethod
     def create(cls, path: str | Path, cfg: TrainConfig, agent_cfg: dict[str, Any] | None = None,
                collector: Collector | None = None) -> "Run":
-        """A new run in ``path``, which must not exist yet (no silent overwrite)."""
+        """A new run in ``path``, which must not exist yet (no silent overwrite).
+
+        ``agent_cfg`` overrides the agent config's defaults and those of the task
+        (``task_agent_defaults``); config.json records every field, so a resume never depends
+        on the defaults of the day.
+        """
         path = Path(path)
         if path.exists():
             raise FileExistsError(f"run folder {path} already exists: resume it with --resume {path}, "
                                   "or pick another --run name")
-        run = cls(path, cfg, agent_cfg or {}, collector)
+        run = cls(path, cfg, {**task_agent_defaults(cfg), **(agent_cfg or {})}, collector)
         path.mkdir(parents=True)
         (path / "config.json").write_text(json.dumps({"train": dataclasses.asdict(cfg), "agent": run.agent_cfg}, indent=1))
         for name, cols in (("metrics.csv", METRICS), ("eval.csv", EVALS)):

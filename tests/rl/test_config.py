@@ -59,3 +59,18 @@ def test_field_docstrings_are_the_cli_help():
     assert "default td3 200, sac 200, redq 2000" in text
     args = parser.parse_args(["--algo", "td3", "--no-dense", "--hidden", "64", "64", "--lr", "1e-3"])
     assert (args.dense, args.hidden, args.lr, args.algo) == (False, [64, 64], 1e-3, "td3")
+
+
+def test_stand_and_sleep_start_sac_and_redq_at_a_temperature_in_their_reward_units(tmp_path):
+    import json
+
+    from realant_edu.rl.train import Run
+
+    def saved_alpha(name, algo, task, agent_cfg=None):
+        Run.create(tmp_path / name, TrainConfig(algo=algo, task=task, episodes=1), agent_cfg)
+        return json.loads((tmp_path / name / "config.json").read_text())["agent"].get("init_alpha")
+
+    assert saved_alpha("a", "redq", "stand") == saved_alpha("b", "sac", "sleep") == 5e-4  # squared heights, m^2
+    assert saved_alpha("c", "sac", "walk") == saved_alpha("d", "redq", "turn") == 0.05
+    assert saved_alpha("e", "redq", "stand", {"init_alpha": 0.05}) == 0.05  # a given value wins
+    assert saved_alpha("f", "td3", "stand") is None  # TD3 has no temperature
