@@ -10,6 +10,7 @@ HERE=$(cd "$(dirname "$0")" && pwd)
 R="$(cd "$HERE/../.." && pwd)/.venv/bin/realant"
 for run in "$RUNS"/*/; do
   [ -f "$run/config.json" ] || continue
+  [ "$(wc -l < "$run/eval.csv")" -gt 1 ] || continue  # not evaluated yet: nothing to draw
   name=$(basename "$run")
   mkdir -p "$HERE/runs/$name"
   cp "$run/config.json" "$run/metrics.csv" "$run/eval.csv" "$HERE/runs/$name/"

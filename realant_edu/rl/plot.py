@@ -29,13 +29,14 @@ def read_csv(path: Path) -> dict[str, np.ndarray]:
 def run_label(run: Path) -> str:
     """'<algo> <task or env id> <backend>' from a run's config.json, then the matmul precision
     where it is not float32 and every other agent field that differs from the algorithm's
-    default (runs that differ are different curves, never seeds of one)."""
-    from realant_edu.rl.train import ALGOS
+    default for the task (runs that differ are different curves, never seeds of one)."""
+    from realant_edu.rl.train import ALGOS, TrainConfig, task_agent_defaults
 
     try:
         config = json.loads((run / "config.json").read_text())
         t, agent = config["train"], config.get("agent", {})
         defaults = json.loads(json.dumps(dataclasses.asdict(ALGOS[t["algo"]][1]())))  # tuples as lists
+        defaults.update(task_agent_defaults(TrainConfig(algo=t["algo"], task=t["task"], env_id=t["env_id"])))
     except (OSError, KeyError, json.JSONDecodeError) as err:
         raise ValueError(f"{run} is not a run folder ({err}); runs are made by `realant train`") from err
     parts = [t["algo"], t["env_id"] or t["task"], "" if t["env_id"] else t["backend"]]
