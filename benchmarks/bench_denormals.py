@@ -26,12 +26,11 @@ TINY = torch.finfo(torch.float32).tiny  # smallest normal float32, 1.2e-38
 
 
 def load(run: Path):
-    """The run's agent at its checkpoint and its replay buffer."""
+    """The run's agent at its checkpoint, its replay buffer and the checkpoint's metadata."""
     saved = json.loads((run / "config.json").read_text())
     buf = ReplayBuffer.load(run / "replay.npz")
     agent = make_agent(saved["train"]["algo"], buf.obs_dim, buf.act_dim, saved["agent"], saved["train"]["seed"])
-    load_agent(agent, run / "checkpoint")
-    return agent, buf
+    return agent, buf, load_agent(agent, run / "checkpoint")
 
 
 def denormal_share(agent) -> tuple[int, int]:
@@ -48,7 +47,7 @@ def denormal_share(agent) -> tuple[int, int]:
 
 def rate(run: Path, flush: bool, n: int) -> float:
     """Updates per second over n updates from the checkpoint."""
-    agent, buf = load(run)
+    agent, buf, _ = load(run)
     torch.set_flush_denormal(flush)
     rng = np.random.default_rng(0)
     t0 = time.perf_counter()
@@ -65,10 +64,9 @@ def main() -> None:
     p.add_argument("--rounds", type=int, default=3, help="interleaved rounds of kept vs flushed")
     args = p.parse_args()
     torch.set_num_threads(args.threads)
-    agent, _ = load(args.run)
+    agent, _, meta = load(args.run)
     torch.set_flush_denormal(False)  # else denormal inputs read as zero, and none are counted
     d, n = denormal_share(agent)
-    meta = json.loads((args.run / "checkpoint.json").read_text())
     print(f"{args.run}: episode {meta['loop']['episodes_done']}, {d} of {n} optimiser values denormal "
           f"({100 * d / n:.1f}%); {args.threads} thread(s), {args.updates} updates a measurement\n")
     rates = {False: [], True: []}
