@@ -71,7 +71,10 @@ def run_train(args: argparse.Namespace) -> int:
 def configure_eval(parser: argparse.ArgumentParser):
     """Arguments of `realant eval`; returns its run function."""
     parser.add_argument("run", type=Path, help="run folder (made by `realant train`)")
-    parser.add_argument("--episodes", type=int, default=5, help="deterministic episodes to roll out")
+    parser.add_argument("--episodes", type=int, default=5, help="episodes to roll out")
+    parser.add_argument("--sample", action="store_true",
+                        help="roll out the policy as it trains (SAC, REDQ: sampled actions; TD3: with its "
+                             "exploration noise) instead of the deterministic one")
     parser.add_argument("--backend", default=None, help="roll out on another backend than the run's")
     parser.add_argument("--seed", type=int, default=1000, help="seed of the evaluation resets")
     return run_eval
@@ -99,11 +102,12 @@ def run_eval(args: argparse.Namespace) -> int:
     except ValueError as err:
         raise SystemExit(str(err)) from None
     print(f"{args.run}: {cfg.algo} on {cfg.env_id or cfg.task} ({cfg.backend}), checkpoint after "
-          f"{meta['loop']['episodes_done']} episodes, {agent.updates} updates")
+          f"{meta['loop']['episodes_done']} episodes, {agent.updates} updates; "
+          f"{'sampling' if args.sample else 'deterministic'} policy")
     print(f"{'episode':>7} {'return':>9} {'distance m':>10} {'speed m/s':>9} {'yaw rad':>8}")
     rows = []
     for k in range(args.episodes):
-        ep = collector.collect_episode(agent, episode_seed(args.seed, k, stream=2), deterministic=True)
+        ep = collector.collect_episode(agent, episode_seed(args.seed, k, stream=2), deterministic=not args.sample)
         d, y = ep.info.get("true_distance", float("nan")), ep.info.get("true_yaw_turned", float("nan"))
         rows.append((ep.ret, d, d / (len(ep) * _control_dt()), y))
         print(f"{k:7d} {rows[-1][0]:9.3f} {d:10.3f} {rows[-1][2]:9.4f} {y:8.3f}")

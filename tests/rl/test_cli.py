@@ -24,7 +24,10 @@ def test_train_eval_plot(tmp_path, capsys):
     assert main(["train", "--resume", str(run), "--episodes", "3", "--no-progress"]) == 0
     assert read_csv(run / "metrics.csv")["episode"].tolist() == [1, 2, 3]
     assert main(["eval", str(run), "--episodes", "1"]) == 0
-    assert "checkpoint after 3 episodes" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "checkpoint after 3 episodes" in out and "deterministic policy" in out
+    assert main(["eval", str(run), "--episodes", "1", "--sample"]) == 0
+    assert "sampling policy" in capsys.readouterr().out
     shutil.copytree(run, tmp_path / "b")  # a second "seed" for the spread
     out = tmp_path / "curves.png"
     assert main(["plot", str(run), str(tmp_path / "b"), "--out", str(out)]) == 0
