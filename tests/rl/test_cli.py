@@ -27,7 +27,10 @@ def test_train_eval_plot(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "checkpoint after 3 episodes" in out and "deterministic policy" in out
     assert main(["eval", str(run), "--episodes", "1", "--sample"]) == 0
-    assert "sampling policy" in capsys.readouterr().out
+    sampled = capsys.readouterr().out
+    assert "sampling policy" in sampled
+    # the same reset, but exploration noise on the commands: another trajectory, another return
+    assert out.splitlines()[-1] != sampled.splitlines()[-1]
     shutil.copytree(run, tmp_path / "b")  # a second "seed" for the spread
     out = tmp_path / "curves.png"
     assert main(["plot", str(run), str(tmp_path / "b"), "--out", str(out)]) == 0
