@@ -13,16 +13,12 @@ of each step's reward. Prints figures; changes nothing.
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import numpy as np
 import torch
 
-from realant_edu.rl.checkpoint import load_agent
-from realant_edu.rl.collect import EnvCollector
-from realant_edu.rl.config import from_dict
-from realant_edu.rl.train import TrainConfig, episode_seed, make_agent, make_env
+from realant_edu.rl.train import episode_seed, load_policy
 
 
 class MeanOfSamples:
@@ -54,14 +50,9 @@ def main() -> None:
     p.add_argument("--episodes", type=int, default=3)
     args = p.parse_args()
     torch.set_num_threads(1)
-    saved = json.loads((args.run / "config.json").read_text())
-    cfg = from_dict(TrainConfig, saved["train"])
+    cfg, collector, agent, meta = load_policy(args.run)
     if cfg.algo not in ("sac", "redq"):
         raise SystemExit(f"{args.run} is a {cfg.algo} run; this probes the squashed-Gaussian policy of sac and redq")
-    collector = EnvCollector(make_env(cfg))
-    agent = make_agent(cfg.algo, collector.observation_space.shape[0], collector.action_space.shape[0],
-                       saved["agent"], cfg.seed)
-    meta = load_agent(agent, args.run / "checkpoint")
     print(f"{args.run}: {cfg.algo} {cfg.task}, checkpoint after {meta['loop']['episodes_done']} episodes")
 
     def rollout(policy, deterministic: bool, k: int):

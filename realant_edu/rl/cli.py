@@ -81,25 +81,11 @@ def configure_eval(parser: argparse.ArgumentParser):
 
 
 def run_eval(args: argparse.Namespace) -> int:
-    import json
+    from realant_edu.rl.train import _control_dt, episode_seed, load_policy
 
-    from realant_edu.rl.checkpoint import load_agent
-    from realant_edu.rl.collect import EnvCollector
-    from realant_edu.rl.config import from_dict
-    from realant_edu.rl.train import TrainConfig, _control_dt, episode_seed, make_agent, make_env
-
-    if not (args.run / "checkpoint.json").exists():
-        raise SystemExit(f"{args.run} has no checkpoint (checkpoint.json): is it a run folder made by `realant train`?")
-    saved = json.loads((args.run / "config.json").read_text())
-    cfg = from_dict(TrainConfig, saved["train"])
-    if args.backend:
-        cfg = dataclasses.replace(cfg, backend=args.backend)
-    collector = EnvCollector(make_env(cfg))
-    agent = make_agent(cfg.algo, collector.observation_space.shape[0], collector.action_space.shape[0],
-                       saved["agent"], cfg.seed)
     try:
-        meta = load_agent(agent, args.run / "checkpoint")
-    except ValueError as err:
+        cfg, collector, agent, meta = load_policy(args.run, args.backend)
+    except (FileNotFoundError, ValueError) as err:
         raise SystemExit(str(err)) from None
     print(f"{args.run}: {cfg.algo} on {cfg.env_id or cfg.task} ({cfg.backend}), checkpoint after "
           f"{meta['loop']['episodes_done']} episodes, {agent.updates} updates; "

@@ -115,6 +115,26 @@ def make_env(cfg: TrainConfig):
                     xyz_noise=cfg.xyz_noise, rpy_noise=cfg.rpy_noise)
 
 
+def load_policy(path: str | Path, backend: str | None = None):
+    """(config, collector, agent, checkpoint metadata) of a run folder at its last checkpoint,
+    the collector on the run's env (or on ``backend``), for rolling the agent out.
+
+    Read only, unlike ``Run.open``, which also loads the replay buffer and trims the logs.
+    """
+    path = Path(path)
+    if not (path / "checkpoint.json").exists():
+        raise FileNotFoundError(f"{path} has no checkpoint (checkpoint.json): is it a run folder made by "
+                                "`realant train`?")
+    saved = json.loads((path / "config.json").read_text())
+    cfg = from_dict(TrainConfig, saved["train"])
+    if backend:
+        cfg = dataclasses.replace(cfg, backend=backend)
+    collector = EnvCollector(make_env(cfg))
+    agent = make_agent(cfg.algo, collector.observation_space.shape[0], collector.action_space.shape[0],
+                       saved["agent"], cfg.seed)
+    return cfg, collector, agent, load_agent(agent, path / "checkpoint")
+
+
 def episode_seed(seed: int, episode: int, stream: int = 0) -> int:
     """A reset seed for episode ``episode`` of run ``seed`` (stream 1: evaluation episodes)."""
     return int(np.random.SeedSequence([seed, stream, episode]).generate_state(1)[0])
