@@ -24,7 +24,6 @@ import argparse
 import dataclasses
 import os
 import time
-import types
 
 import numpy as np
 import torch
@@ -32,7 +31,8 @@ from torch.nn import functional as F
 
 from realant_edu import robot
 from realant_edu.rl.buffer import ReplayBuffer
-from realant_edu.rl.common import agent_device, as_tensors, describe_device, synchronize, torch_build
+from realant_edu.rl.common import adam, agent_device, as_tensors, describe_device, synchronize, torch_build
+from realant_edu.rl.nets import QEnsemble
 from realant_edu.rl.redq import REDQ, REDQConfig, redq_target
 from realant_edu.rl.sac import SAC, SACConfig
 from realant_edu.rl.td3 import TD3, TD3Config
@@ -40,26 +40,39 @@ from realant_edu.rl.td3 import TD3, TD3Config
 OBS, ACT, BATCH = robot.OBS_SIZE, robot.NUM_JOINTS, 256  # RealAnt: 4 stacked 29-value frames, 8 servos
 
 
-def _forward_before_issue_23(self, obs, act, idx=None):
-    """QEnsemble.forward as it was before issue 23 (the same numbers to float rounding): the
-    biases and the raw input's shares added in passes of their own, and in the actor's step a
-    gradient for the whole input, observation included."""
-    w_x, w_h, b, w_out, b_out = self.w_x, list(self.w_h), list(self.b), self.w_out, self.b_out
-    if idx is not None:
-        w_x, w_h, b, w_out, b_out = w_x[idx], [w[idx] for w in w_h], [v[idx] for v in b], w_out[idx], b_out[idx]
-    low = self.matmul_dtype
-    x_parts = torch.matmul(torch.cat([obs, act], -1).to(low), w_x.to(low)).split(self.x_widths, -1)
-    h = F.relu(x_parts[0] + b[0].to(low))
-    for k, w in enumerate(w_h):
-        h = F.relu(torch.baddbmm(b[k + 1].to(low), h, w.to(low)) + x_parts[k + 1])
-    return torch.baddbmm(b_out, h.float(), w_out).squeeze(-1)
+class EnsembleBeforeIssue23(torch.nn.Module):
+    """The critics as they were before issue 23 (the same numbers to float rounding): the raw
+    input's weights of all layers in one (N, in, widths) tensor and the biases apart (checkpoint
+    format v2's layout), the biases and the raw input's shares added in passes of their own,
+    and in the actor's step a gradient for the whole input, observation included."""
+
+    def __init__(self, ens: QEnsemble):
+        super().__init__()
+        assert ens.dense and ens.matmul_dtype == torch.float32, "the baseline is the default critic"
+        with torch.no_grad():
+            self.w_x = torch.nn.Parameter(torch.cat([w[:, :-1] for w in ens.w_in], -1))
+            self.b = torch.nn.ParameterList(torch.nn.Parameter(w[:, -1:].clone()) for w in ens.w_in)
+            self.w_h = torch.nn.ParameterList(torch.nn.Parameter(w.clone()) for w in ens.w_h)
+            self.w_out, self.b_out = torch.nn.Parameter(ens.w_out.clone()), torch.nn.Parameter(ens.b_out.clone())
+        self.widths = [w.shape[-1] for w in ens.w_in]
+
+    def forward(self, obs, act, idx=None):
+        w_x, w_h, b, w_out, b_out = self.w_x, list(self.w_h), list(self.b), self.w_out, self.b_out
+        if idx is not None:
+            w_x, w_h, b, w_out, b_out = w_x[idx], [w[idx] for w in w_h], [v[idx] for v in b], w_out[idx], b_out[idx]
+        x_parts = torch.matmul(torch.cat([obs, act], -1), w_x).split(self.widths, -1)
+        h = F.relu(x_parts[0] + b[0])
+        for k, w in enumerate(w_h):
+            h = F.relu(torch.baddbmm(b[k + 1], h, w) + x_parts[k + 1])
+        return torch.baddbmm(b_out, h, w_out).squeeze(-1)
 
 
 def redq_before_issue_23(cfg: REDQConfig) -> REDQ:
-    """Our REDQ with the critics' forward of before issue 23 (the baseline of the speed-up)."""
+    """Our REDQ with the critics of before issue 23 (the baseline of the speed-up)."""
     agent = REDQ(OBS, ACT, cfg)
-    for critic in (agent.critic, agent.critic_target):
-        critic.forward = types.MethodType(_forward_before_issue_23, critic)
+    agent.critic = EnsembleBeforeIssue23(agent.critic)
+    agent.critic_target = EnsembleBeforeIssue23(agent.critic_target).requires_grad_(False)
+    agent.optimizers["critic"] = adam(agent.critic.parameters(), cfg.lr)
     return agent
 
 
@@ -128,9 +141,13 @@ def matmul_gflops(seconds: float = 2.0) -> float:
 
 
 def flops_per_update(agent, n: int = 20) -> float:
-    """FLOPs of one update (matmuls, as torch's FLOP counter counts them), averaged over n
-    updates so that the delayed actor updates are included in proportion."""
-    from torch.utils.flop_counter import FlopCounterMode
+    """FLOPs of one update (matmuls, as torch's FLOP counter counts them, the in-place
+    ``baddbmm_`` of the critics included), averaged over n updates so that the delayed actor
+    updates are included in proportion."""
+    from torch.utils.flop_counter import FlopCounterMode, flop_registry, register_flop_formula
+
+    if torch.ops.aten.baddbmm_ not in flop_registry:  # torch counts only the out-of-place baddbmm
+        register_flop_formula(torch.ops.aten.baddbmm_, get_raw=True)(flop_registry[torch.ops.aten.baddbmm])
 
     batch = agent._bench_buffer.sample(BATCH, np.random.default_rng(1))
     with FlopCounterMode(display=False) as counter:
@@ -189,7 +206,7 @@ def main() -> None:
         "SAC (2 critics)": SAC(OBS, ACT, SACConfig()),
         "SAC, bfloat16 matmuls": SAC(OBS, ACT, SACConfig(precision="bfloat16")),
         f"REDQ (10 critics, vectorised, policy delay {REDQConfig().policy_delay})": REDQ(OBS, ACT, REDQConfig()),
-        "REDQ before issue 23 (same math, separate passes)": redq_before_issue_23(REDQConfig()),
+        "REDQ before issue 23 (v2 layout, separate passes)": redq_before_issue_23(REDQConfig()),
         "REDQ, bfloat16 matmuls (--precision bfloat16)": REDQ(OBS, ACT, REDQConfig(precision="bfloat16")),
         "REDQ baseline: loop, fused optimiser": REDQ(OBS, ACT, REDQConfig(vectorised=False)),
         "REDQ baseline: straightforward (loops, 10 Adams)": StraightforwardREDQ(OBS, ACT, REDQConfig()),
@@ -242,14 +259,14 @@ def main() -> None:
         print(f"| {k:52s} | {med[k]:6.1f} ({r[0]:.1f}-{r[-1]:.1f})          | {fl:12.2f} | "
               f"{100 * fl * med[k] / gflops:22.0f}% |")
     redq = [k for k in names if k.startswith("REDQ (")][0]
-    ours, before = med[redq], med["REDQ before issue 23 (same math, separate passes)"]
+    ours, before = med[redq], med["REDQ before issue 23 (v2 layout, separate passes)"]
     cpu_g = float(np.median(CPU_GFLOPS))
     cpu = {k: float(np.median(CPU_RATES[id(agents[k])])) for k in names}
     print(f"\nper second of this process's CPU time (steadier than the wall clock on a loaded machine; with more "
           f"than one thread it counts the threads' spinning too): matmul {cpu_g:.1f} GFLOP/s")
     for k in names:
         print(f"  {k:52s} {cpu[k]:6.1f} updates per CPU-second, {100 * flops[k] * cpu[k] / cpu_g:3.0f}% of the matmul's")
-    print(f"  REDQ float32 / before issue 23, per CPU-second: {cpu[redq] / cpu['REDQ before issue 23 (same math, separate passes)']:.2f}x")
+    print(f"  REDQ float32 / before issue 23, per CPU-second: {cpu[redq] / cpu['REDQ before issue 23 (v2 layout, separate passes)']:.2f}x")
     bf16 = med["REDQ, bfloat16 matmuls (--precision bfloat16)"]
     print(f"\nREDQ float32 / before issue 23: {ours / before:.2f}x; share of matmul GFLOP/s "
           f"{100 * flops[redq] * ours / gflops:.0f}% (before: {100 * flops[redq] * before / gflops:.0f}%)")

@@ -9,6 +9,11 @@ continues on a CPU), and ``tensors_sha256``, the SHA-256 of the ``.safetensors``
 flipped bit, swapped tensors or a tensor file from another save are refused. Files are
 written to a temporary name and renamed, so an interrupted save never leaves half a file.
 
+Format v3 stores the critics in ``QEnsemble``'s layout of now (each layer's raw-input weights
+with its bias as their last row). v2 and v1 files (the raw input's weights of all layers in one
+tensor, the biases apart; v1 also transposed) load through a migration of the same numbers,
+Adam's moments included, and continue as they would have; the next save writes v3.
+
 Checkpoints saved before the hash existed have no ``tensors_sha256``: they still load,
 with a :class:`CheckpointWarning` (they cannot be verified); the next save adds the hash.
 We chose a warning over a refusal so that runs started before it can still be resumed.
@@ -26,8 +31,9 @@ from typing import Any
 
 import torch
 
-FORMAT = "realant_edu.rl checkpoint v2"
-FORMAT_V1 = "realant_edu.rl checkpoint v1"  # critics' w_x stored (in, N, widths); read and migrated
+FORMAT = "realant_edu.rl checkpoint v3"
+FORMAT_V2 = "realant_edu.rl checkpoint v2"  # critics' input weights in one w_x, biases apart; read and migrated
+FORMAT_V1 = "realant_edu.rl checkpoint v1"  # as v2, w_x stored (in, N, widths); read and migrated
 MAX_META_BYTES = 16 * 1024 * 1024  # a checkpoint's JSON is a few kB
 
 
@@ -97,7 +103,7 @@ def read_meta(stem: str | Path) -> dict[str, Any]:
         raise CheckpointError(f"cannot read checkpoint metadata {path}: {err}") from None
     if not isinstance(meta, dict):
         raise CheckpointError(f"{path} must hold a JSON object, got {_shown(meta)}")
-    if meta.get("format") not in (FORMAT, FORMAT_V1):
+    if meta.get("format") not in (FORMAT, FORMAT_V2, FORMAT_V1):
         raise CheckpointError(f"{path} is not a {FORMAT!r} file (format {meta.get('format')!r:.60})")
     want = {"algo": (str, "a string"), "config": (dict, "an object"), "param_groups": (dict, "an object"),
             "obs_dim": (int, "a positive integer"), "act_dim": (int, "a positive integer"),
@@ -118,18 +124,66 @@ def read_meta(stem: str | Path) -> dict[str, Any]:
     return meta
 
 
-def _migrate_v1(tensors: dict[str, torch.Tensor], own: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+def _migrate_v1(tensors: dict[str, torch.Tensor], agent: torch.nn.Module) -> dict[str, torch.Tensor]:
     """v1 -> v2: a QEnsemble's input weights (and their Adam moments) were (in, N, widths),
-    now (N, in, widths). w_x is the critic's first parameter, so its optimiser state is index 0.
-    Decided by shape, as the last v1 files were already written member-major."""
-    w_x = own.get("critic.w_x")
-    if w_x is None or tensors.get("agent/critic.w_x", w_x).shape == w_x.shape:
+    in v2 (N, in, widths). w_x is the critic's first v2 parameter, so its optimiser state is
+    index 0. Decided by shape, as the last v1 files were already written member-major."""
+    from realant_edu.rl.nets import QEnsemble
+
+    critic, w_x = getattr(agent, "critic", None), tensors.get("agent/critic.w_x")
+    if not isinstance(critic, QEnsemble) or w_x is None or w_x.shape[:2] == (critic.n, critic.in_dim):
         return tensors
     out = dict(tensors)
     for k, v in tensors.items():
         if k.endswith("w_x") or (k.startswith("optim/critic/0/") and v.dim() == 3):
             out[k] = v.transpose(0, 1).contiguous()
     return out
+
+
+def _migrate_v2(tensors: dict[str, torch.Tensor], meta: dict[str, Any], agent: torch.nn.Module) -> dict[str, torch.Tensor]:
+    """v2 -> v3: a QEnsemble's raw-input weights and biases are laid out anew
+    (``QEnsemble.from_v2``), in its parameters, its target's, and the critic optimiser's Adam
+    moments, whose indices and ``param_groups`` follow the new order of the parameters."""
+    from realant_edu.rl.nets import QEnsemble
+
+    critic = getattr(agent, "critic", None)
+    if not isinstance(critic, QEnsemble) or "agent/critic.w_x" not in tensors:
+        return tensors
+    out = dict(tensors)
+    for module in ("critic", "critic_target"):
+        prefix = f"agent/{module}."
+        old = {k[len(prefix):]: out.pop(k) for k in list(out) if k.startswith(prefix)}
+        out.update({prefix + k: v for k, v in critic.from_v2(old).items()})
+    names, states = critic.v2_names(), {}
+    for k in [k for k in out if k.startswith("optim/critic/")]:
+        _, _, idx, what = k.split("/")
+        states.setdefault(what, {})[names[int(idx)]] = out.pop(k)
+    order = [name for name, _ in critic.named_parameters()]
+    for what, by_name in states.items():
+        # every parameter has its own step tensor (the fused Adam counts each one in place)
+        new = critic.from_v2(by_name) if what != "step" else {k: by_name["w_x"].clone() for k in order}
+        out.update({f"optim/critic/{order.index(name)}/{what}": v for name, v in new.items()})
+    groups = meta["param_groups"]["critic"]
+    if len(groups) == 1:
+        groups[0]["params"] = list(range(len(order)))
+    return out
+
+
+def _check_optimiser_shapes(agent: torch.nn.Module, states: dict[str, dict[int, dict[str, torch.Tensor]]],
+                            path: Path) -> None:
+    """Every optimiser state tensor has its parameter's shape (``step`` one number): torch does
+    not check, and its fused Adam writes out of bounds on a moment of the wrong shape."""
+    for name, opt in agent.optimizers.items():
+        params = [p for group in opt.param_groups for p in group["params"]]
+        for idx, state in sorted(states[name].items()):
+            for key, v in state.items():
+                want = () if key == "step" else tuple(params[idx].shape) if idx < len(params) else None
+                if want is None or (tuple(v.shape) != want and not (key == "step" and v.numel() == 1)):
+                    raise CheckpointError(
+                        f"checkpoint {path}: optimiser state {name}/{idx}/{key} has shape {tuple(v.shape)}, but this "
+                        f"{type(agent).__name__}'s {name} optimiser " + (f"has {len(params)} parameters" if want is None
+                                                                      else f"parameter {idx} has shape {want}")
+                        + ": the file is damaged, or of another architecture (build the agent with its config)")
 
 
 def load_agent(agent: torch.nn.Module, stem: str | Path) -> dict[str, Any]:
@@ -167,7 +221,9 @@ def load_agent(agent: torch.nn.Module, stem: str | Path) -> dict[str, Any]:
         raise CheckpointError(f"cannot read checkpoint {path}: {err} (corrupt or truncated file?)") from None
     own = agent.state_dict()
     if meta["format"] == FORMAT_V1:
-        tensors = _migrate_v1(tensors, own)
+        tensors = _migrate_v1(tensors, agent)
+    if meta["format"] in (FORMAT_V1, FORMAT_V2):
+        tensors = _migrate_v2(tensors, meta, agent)
     saved = {k[len("agent/"):]: v for k, v in tensors.items() if k.startswith("agent/")}
     wrong = sorted(k for k in own.keys() | saved.keys()
                    if k not in own or k not in saved or own[k].shape != saved[k].shape)
@@ -190,6 +246,7 @@ def load_agent(agent: torch.nn.Module, stem: str | Path) -> dict[str, Any]:
     if missing or "generator" not in tensors:
         raise CheckpointError(f"checkpoint {path} lacks {'the optimisers ' + str(missing) if missing else 'the generator state'}"
                               f" of this {type(agent).__name__}: build the agent with the checkpoint's config")
+    _check_optimiser_shapes(agent, states, path)
     agent.load_state_dict(saved)
     try:
         for name, opt in agent.optimizers.items():

@@ -99,11 +99,16 @@ class SquashedGaussianActor(nn.Module):
 class QEnsemble(nn.Module):
     """N Q-networks Q_i(s, a), each a DenseMLP on [s, a], as one batched computation.
 
-    Every weight is stacked over the members, ``(N, fan_in, fan_out)``, and every layer is one
-    batched matmul. The raw input's share of every layer is ONE batched matmul with ``w_x`` of
-    shape ``(N, in_dim, sum of widths)`` (blocks ``[W_0 | W_x1 | W_x2]`` per member); autograd
-    never computes a gradient with respect to the data. All members read the same batch (that
-    is all TD3, SAC and REDQ need).
+    Every weight is stacked over the members, and every layer is batched matmuls over them.
+    Each layer that reads the raw input (the first, and with ``dense`` every one) has its
+    weights for it in ``w_in[k]``, of shape ``(N, in_dim + 1, width_k)``: the rows of [s, a]
+    and, last, the layer's bias, which meets a column of ones appended to the input. So the
+    raw input's share of a layer, bias included, is one matmul straight into a fresh output,
+    and the previous layer's share is accumulated onto it in place (``baddbmm_``): no bias is
+    broadcast into an output, and backward concatenates nothing (benchmarks/bench_updates.py;
+    the layout of checkpoint format v3, rl/checkpoint.py). Layers that do not read the raw
+    input (``dense=False``) keep their bias in ``b_h``. Autograd never computes a gradient with
+    respect to the data. All members read the same batch (that is all TD3, SAC and REDQ need).
 
     ``matmul_dtype=torch.bfloat16`` runs the hidden layers' matmuls in bfloat16 (mixed
     precision: the weights, their gradients, Adam and the output layer stay float32). On CPUs
@@ -116,62 +121,89 @@ class QEnsemble(nn.Module):
                  generator: torch.Generator | None = None, matmul_dtype: torch.dtype = torch.float32):
         super().__init__()
         self.n, self.in_dim, self.hidden, self.dense = n, obs_dim + act_dim, tuple(hidden), dense
-        self.matmul_dtype = matmul_dtype
-        x_widths = [hidden[0]] + [h for h in hidden[1:] if dense]  # layers that read the raw input
-        self.x_widths = x_widths
-        self.w_x = nn.Parameter(torch.empty(n, self.in_dim, sum(x_widths)))
+        self.obs_dim, self.matmul_dtype = obs_dim, matmul_dtype
+        self.reads_input = [k == 0 or dense for k in range(len(hidden))]
+        self.w_in = nn.ParameterList(nn.Parameter(torch.empty(n, self.in_dim + 1, h))
+                                     for h, reads in zip(hidden, self.reads_input) if reads)
         self.w_h = nn.ParameterList(nn.Parameter(torch.empty(n, a, b)) for a, b in zip(hidden[:-1], hidden[1:]))
-        self.b = nn.ParameterList(nn.Parameter(torch.empty(n, 1, h)) for h in hidden)
+        self.b_h = nn.ParameterList(nn.Parameter(torch.empty(n, 1, h))
+                                    for h, reads in zip(hidden, self.reads_input) if not reads)
         self.w_out = nn.Parameter(torch.empty(n, hidden[-1], 1))
         self.b_out = nn.Parameter(torch.empty(n, 1, 1))
-        # Same init as N separate DenseMLPs: each layer's fan-in counts the raw input it reads.
+        # Same init as N separate DenseMLPs (each layer's fan-in counts the raw input it reads),
+        # drawn in the order of every earlier version, so a seed gives the same initial critics.
         fan_ins = [self.in_dim] + [a + (self.in_dim if dense else 0) for a in hidden[:-1]]
-        w_x = torch.empty(self.in_dim, n, sum(x_widths))  # drawn (in, N, widths): the stream of earlier versions
+        input_widths = [h for h, reads in zip(hidden, self.reads_input) if reads]
+        w_x = torch.empty(self.in_dim, n, sum(input_widths))
         start = 0
-        for k, w in enumerate(x_widths):
+        for k, w in enumerate(input_widths):
             _uniform_(w_x[:, :, start:start + w], fan_ins[k], generator)
             start += w
-        with torch.no_grad():
-            self.w_x.copy_(w_x.transpose(0, 1))
         for k, w in enumerate(self.w_h):
             _uniform_(w, fan_ins[k + 1], generator)
-        for k, b in enumerate(self.b):
+        biases = [torch.empty(n, 1, h) for h in hidden]
+        for k, b in enumerate(biases):
             _uniform_(b, fan_ins[k], generator)
         _uniform_(self.w_out, hidden[-1], generator)
         _uniform_(self.b_out, hidden[-1], generator)
+        drawn = self.from_v2({"w_x": w_x.transpose(0, 1), **{f"b.{k}": b for k, b in enumerate(biases)}})
+        with torch.no_grad():
+            for name, p in self.named_parameters():
+                if name in drawn:
+                    p.copy_(drawn[name])
+
+    def from_v2(self, old: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+        """This ensemble's parameters, by name, from those of checkpoint formats v1 and v2
+        (``v2_names``: the raw input's weights of all layers in one (N, in_dim, widths) tensor
+        ``w_x``, and every hidden layer's bias apart, ``b.k``): the same numbers, laid out anew.
+        Adam's moments, kept per number, convert the same way."""
+        new = {k: v for k, v in old.items() if k.startswith("w_h.") or k in ("w_out", "b_out")}
+        start, parts, rest = 0, 0, 0
+        for k, reads in enumerate(self.reads_input):
+            b = old[f"b.{k}"]
+            if reads:
+                new[f"w_in.{parts}"] = torch.cat([old["w_x"][:, :, start:start + b.shape[-1]], b], 1)
+                start, parts = start + b.shape[-1], parts + 1
+            else:
+                new[f"b_h.{rest}"], rest = b, rest + 1
+        return new
+
+    def v2_names(self) -> list[str]:
+        """The names of this ensemble's parameters in checkpoint format v2, in their order."""
+        layers = len(self.hidden)  # a module's own parameters come before its lists' (named_parameters)
+        return ["w_x", "w_out", "b_out", *(f"w_h.{k}" for k in range(layers - 1)), *(f"b.{k}" for k in range(layers))]
 
     def forward(self, obs: torch.Tensor, act: torch.Tensor, idx: torch.Tensor | None = None) -> torch.Tensor:
         """Q values of the batch (B, obs_dim), (B, act_dim): shape (N, B), or (len(idx), B)
         for the members ``idx`` only."""
-        w_x, w_h, b, w_out, b_out = self.w_x, list(self.w_h), list(self.b), self.w_out, self.b_out
+        w_in, w_h, b_h, w_out, b_out = list(self.w_in), list(self.w_h), list(self.b_h), self.w_out, self.b_out
         if idx is not None:
-            idx = idx if idx.device == self.w_x.device else idx.to(self.w_x.device, non_blocking=True)
-            w_x, w_h, b, w_out, b_out = w_x[idx], [w[idx] for w in w_h], [v[idx] for v in b], w_out[idx], b_out[idx]
+            idx = idx if idx.device == w_out.device else idx.to(w_out.device, non_blocking=True)
+            w_in, w_h, b_h = [w[idx] for w in w_in], [w[idx] for w in w_h], [v[idx] for v in b_h]
+            w_out, b_out = w_out[idx], b_out[idx]
         low = self.matmul_dtype  # a no-op cast in float32
-        n, batch = w_x.shape[0], obs.shape[0]
-        if not self.dense:
-            x = torch.cat([obs, act], -1).to(low)
-            h = F.relu(torch.baddbmm(b[0].to(low), x.expand(n, batch, self.in_dim), w_x.to(low)))
-            for k, w in enumerate(w_h):
-                h = torch.relu_(torch.baddbmm(b[k + 1].to(low), h, w.to(low)))
-            return torch.baddbmm(b_out, h.float(), w_out).squeeze(-1)
-        # Dense: the raw input's share of every layer, biases included, in ONE batched matmul;
-        # each later layer adds its h @ W_h onto its share (baddbmm), so no separate bias or
-        # skip additions. When only the action needs a gradient (the actor's step), its 8
-        # columns are a matmul of their own and autograd never computes one for the observation.
-        bias = torch.cat([v.to(low) for v in b], -1)  # (n, 1, sum of widths)
-        w_x = w_x.to(low)
+        n, batch = w_out.shape[0], obs.shape[0]
         if act.requires_grad and not obs.requires_grad:
-            obs_dim = obs.shape[-1]
-            xw = torch.baddbmm(bias, obs.to(low).expand(n, batch, obs_dim), w_x[:, :obs_dim])
-            xw = torch.baddbmm(xw, act.to(low).expand(n, batch, act.shape[-1]), w_x[:, obs_dim:])
+            # The actor's step: only the action needs a gradient, so its 8 columns are a matmul of
+            # their own and autograd computes none for the observation.
+            s, a = obs.to(low).expand(n, batch, self.obs_dim), act.to(low).expand(n, batch, act.shape[-1])
+
+            def from_input(w: torch.Tensor) -> torch.Tensor:
+                w = w.to(low)
+                return torch.bmm(s, w[:, :self.obs_dim]).baddbmm_(a, w[:, self.obs_dim:-1]).add_(w[:, -1:])
         else:
-            x = torch.cat([obs, act], -1).to(low)
-            xw = torch.baddbmm(bias, x.expand(n, batch, self.in_dim), w_x)
-        x_parts = xw.split(self.x_widths, -1)  # (n, B, width) each
-        h = F.relu(x_parts[0])
-        for k, w in enumerate(w_h):
-            h = torch.relu_(torch.baddbmm(x_parts[k + 1], h, w.to(low)))  # in place: baddbmm's output is new
+            x = torch.cat([obs, act, obs.new_ones(batch, 1)], -1).to(low).expand(n, batch, self.in_dim + 1)
+
+            def from_input(w: torch.Tensor) -> torch.Tensor:
+                return torch.bmm(x, w.to(low))
+        parts, rest = iter(w_in), iter(b_h)
+        h = torch.relu_(from_input(next(parts)))
+        for reads, w in zip(self.reads_input[1:], w_h):
+            if reads:  # in place: from_input's output is fresh, and no backward needs it
+                z = from_input(next(parts)).baddbmm_(h, w.to(low))
+            else:
+                z = torch.baddbmm(next(rest).to(low), h, w.to(low))
+            h = torch.relu_(z)
         return torch.baddbmm(b_out, h.float(), w_out).squeeze(-1)
 
     def load_members(self, nets: list[DenseMLP]) -> None:
@@ -180,16 +212,18 @@ class QEnsemble(nn.Module):
             raise ValueError(f"need {self.n} networks, got {len(nets)}")
         with torch.no_grad():
             for i, net in enumerate(nets):
-                start = 0
-                for k, layer in enumerate(net.hidden_layers):
-                    w = layer.weight.T  # (fan_in, fan_out)
+                parts, rest = iter(self.w_in), iter(self.b_h)
+                for k, (reads, layer) in enumerate(zip(self.reads_input, net.hidden_layers)):
+                    w = layer.weight.T  # (fan_in, fan_out): [h_{k-1}, x] rows
                     if k > 0:
                         self.w_h[k - 1][i].copy_(w[: self.hidden[k - 1]])
                         w = w[self.hidden[k - 1]:]
-                    if k == 0 or self.dense:
-                        self.w_x[i, :, start:start + w.shape[1]].copy_(w)
-                        start += w.shape[1]
-                    self.b[k][i, 0].copy_(layer.bias)
+                    if reads:
+                        part = next(parts)
+                        part[i, :-1].copy_(w)
+                        part[i, -1].copy_(layer.bias)
+                    else:
+                        next(rest)[i, 0].copy_(layer.bias)
                 self.w_out[i].copy_(net.out.weight.T)
                 self.b_out[i, 0].copy_(net.out.bias)
 

@@ -90,6 +90,31 @@ def test_a_checkpoint_without_a_hash_loads_with_a_warning(saved):
         torch.testing.assert_close(agent.state_dict()[k], v)
 
 
+@pytest.mark.parametrize("index", [1, 99])
+def test_an_optimiser_moment_that_does_not_fit_its_parameter_is_refused(tmp_path, index):
+    """A consistent file (its hash matches) whose Adam moment has the wrong shape, or belongs to a
+    parameter that does not exist: torch's fused Adam would write out of bounds (a segfault)."""
+    import hashlib
+
+    from safetensors.torch import load_file, save_file
+
+    agent = make_agent("td3", OBS, ACT, SMALL, seed=0)
+    rng = np.random.default_rng(0)
+    agent.update({"obs": rng.normal(size=(8, OBS)).astype(np.float32), "act": rng.uniform(-1, 1, (8, ACT)).astype(np.float32),
+                  "rew": np.zeros(8, np.float32), "next_obs": rng.normal(size=(8, OBS)).astype(np.float32),
+                  "terminated": np.zeros(8, np.float32)})
+    stem = tmp_path / "ck"
+    save_agent(agent, stem, "td3", dataclasses.asdict(agent.cfg))
+    tensors = load_file(str(stem.with_suffix(".safetensors")))
+    tensors[f"optim/critic/{index}/exp_avg"] = torch.zeros(3, 5)
+    save_file(tensors, str(stem.with_suffix(".safetensors")))
+    meta = json.loads(stem.with_suffix(".json").read_text())
+    meta["tensors_sha256"] = hashlib.sha256(stem.with_suffix(".safetensors").read_bytes()).hexdigest()
+    stem.with_suffix(".json").write_text(json.dumps(meta))
+    with pytest.raises(checkpoint.CheckpointError, match=rf"optimiser state critic/{index}/exp_avg has shape \(3, 5\)"):
+        load_agent(_fresh(), stem)
+
+
 def test_an_intact_checkpoint_loads_without_a_warning(saved):
     with warnings.catch_warnings():
         warnings.simplefilter("error")

@@ -63,33 +63,6 @@ def test_checkpoint_load_gives_identical_next_actions(tmp_path, algo):
         torch.testing.assert_close(p, q, rtol=0, atol=0)
 
 
-def test_a_v1_checkpoint_with_input_major_critic_weights_loads_and_continues(tmp_path):
-    """Checkpoints of realant_edu 0.1.0 stored the critics' w_x as (in, N, widths)."""
-    from safetensors.torch import load_file, save_file
-
-    agent = make_agent("redq", OBS, ACT, SMALL, seed=3)
-    rng = np.random.default_rng(0)
-    batch = _batch(rng)
-    for _ in range(3):
-        agent.update(batch)
-    save_agent(agent, tmp_path / "ck", "redq", dataclasses.asdict(agent.cfg))
-    meta = json.loads((tmp_path / "ck.json").read_text())
-    meta.pop("tensors_sha256")  # v1 files had no hash: they load with a warning
-    (tmp_path / "ck.json").write_text(json.dumps({**meta, "format": "realant_edu.rl checkpoint v1"}))
-    with pytest.warns(CheckpointWarning):
-        load_agent(make_agent("redq", OBS, ACT, SMALL), tmp_path / "ck")  # the last v1 files were member-major already
-    tensors = load_file(str(tmp_path / "ck.safetensors"))  # rewrite it the way v1 stored it
-    for k in ("agent/critic.w_x", "agent/critic_target.w_x", "optim/critic/0/exp_avg", "optim/critic/0/exp_avg_sq"):
-        tensors[k] = tensors[k].transpose(0, 1).contiguous()
-    save_file(tensors, str(tmp_path / "ck.safetensors"))
-    other = make_agent("redq", OBS, ACT, SMALL, seed=99)
-    with pytest.warns(CheckpointWarning):
-        load_agent(other, tmp_path / "ck")
-    agent.update(batch), other.update(batch)
-    for p, q in zip(agent.parameters(), other.parameters()):
-        torch.testing.assert_close(p, q, rtol=0, atol=0)
-
-
 def test_resume_continues_exactly_like_an_uninterrupted_run(tmp_path):
     cfg = _cfg("td3", episodes=4, eval_every=0)
     agent_cfg = {**SMALL, "updates_per_episode": 30}
@@ -177,3 +150,53 @@ def test_bad_input_errors(tmp_path):
     (tmp_path / "r" / "checkpoint.json").write_text("{not json")
     with pytest.raises(ValueError, match="cannot read checkpoint metadata"):
         load_agent(make_agent("td3", OBS, ACT, SMALL), tmp_path / "r" / "checkpoint")
+
+
+@pytest.mark.parametrize("name", ["redq-v2", "td3-plain-v2"])
+def test_a_v2_checkpoint_loads_into_the_new_critic_layout_and_continues(name):
+    """tests/rl/data holds checkpoints written by realant_edu before the critics' layout of
+    format v3 (d417886: the raw input's weights in one w_x, the biases apart), with the critics'
+    Q values after the update that version made next. Loaded now, weights and Adam moments
+    migrated, the same next update gives the same Q values (to float rounding)."""
+    from pathlib import Path
+
+    data = Path(__file__).parent / "data"
+    expected = json.loads((data / f"{name}.expected.json").read_text())
+    agent = make_agent(expected["algo"], OBS, ACT, expected["config"], seed=99)
+    load_agent(agent, data / name)
+    _assert_next_update_as_recorded(agent, expected)
+
+
+def _assert_next_update_as_recorded(agent, expected):
+    rng = np.random.default_rng(0)
+    for _ in range(6):  # the batches the checkpoint was trained on
+        _batch(rng)
+    agent.update(_batch(rng))
+    probe = np.random.default_rng(1)
+    obs = torch.as_tensor(probe.normal(size=(5, OBS)).astype(np.float32))
+    act = torch.as_tensor(probe.uniform(-1, 1, (5, ACT)).astype(np.float32))
+    with torch.no_grad():
+        q = agent.critic(obs, act)
+    torch.testing.assert_close(q, torch.tensor(expected["q_after_next_update"]), rtol=1e-5, atol=1e-6)
+
+
+def test_a_v1_checkpoint_with_input_major_critic_weights_loads_and_continues(tmp_path):
+    """Checkpoints of realant_edu 0.1.0 (format v1, no hash) stored the critics' w_x as (in, N,
+    widths): the v2 fixture rewritten that way loads, with a warning, through both migrations."""
+    from pathlib import Path
+
+    from safetensors.torch import load_file, save_file
+
+    data = Path(__file__).parent / "data"
+    tensors = load_file(str(data / "redq-v2.safetensors"))
+    for k in ("agent/critic.w_x", "agent/critic_target.w_x", "optim/critic/0/exp_avg", "optim/critic/0/exp_avg_sq"):
+        tensors[k] = tensors[k].transpose(0, 1).contiguous()
+    save_file(tensors, str(tmp_path / "ck.safetensors"))
+    meta = json.loads((data / "redq-v2.json").read_text())
+    meta.pop("tensors_sha256")  # v1 files had no hash: they load with a warning
+    (tmp_path / "ck.json").write_text(json.dumps({**meta, "format": "realant_edu.rl checkpoint v1"}))
+    expected = json.loads((data / "redq-v2.expected.json").read_text())
+    agent = make_agent("redq", OBS, ACT, expected["config"], seed=99)
+    with pytest.warns(CheckpointWarning):
+        load_agent(agent, tmp_path / "ck")
+    _assert_next_update_as_recorded(agent, expected)
