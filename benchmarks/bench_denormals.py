@@ -3,9 +3,11 @@
 Prints figures; asserts nothing. Loads the checkpoint and replay buffer of a run folder
 (read only) afresh for every measurement, so both settings start from the same state; the
 agents' Adam factory (``rl.common.adam``) turns flushing on, so the "kept" rows turn it off
-after loading. Interleaved rounds, as bench_updates.py does.
+after loading. A third row flushes on the calling thread only (``torch.set_flush_denormal``,
+which is what the agents did before flushing reached torch's OpenMP workers): with more than
+one thread it shows what the workers' denormals cost. Interleaved rounds, as bench_updates.py does.
 
-    .venv/bin/python benchmarks/bench_denormals.py RUN_FOLDER --threads 1
+    .venv/bin/python benchmarks/bench_denormals.py RUN_FOLDER --threads 2
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import torch
 
 from realant_edu.rl.buffer import ReplayBuffer
 from realant_edu.rl.checkpoint import load_agent
+from realant_edu.rl.common import flush_denormals
 from realant_edu.rl.train import make_agent
 
 TINY = torch.finfo(torch.float32).tiny  # smallest normal float32, 1.2e-38
@@ -45,10 +48,15 @@ def denormal_share(agent) -> tuple[int, int]:
     return d, n
 
 
-def rate(run: Path, flush: bool, n: int) -> float:
-    """Updates per second over n updates from the checkpoint."""
+MODES = {"kept": lambda: flush_denormals(False),
+         "flushed on the calling thread only": lambda: (flush_denormals(False), torch.set_flush_denormal(True)),
+         "flushed to zero (every thread)": lambda: flush_denormals(True)}
+
+
+def rate(run: Path, mode: str, n: int) -> float:
+    """Updates per second over n updates from the checkpoint, with denormals handled as ``mode``."""
     agent, buf, _ = load(run)
-    torch.set_flush_denormal(flush)
+    MODES[mode]()
     rng = np.random.default_rng(0)
     t0 = time.perf_counter()
     for _ in range(n):
@@ -65,22 +73,22 @@ def main() -> None:
     args = p.parse_args()
     torch.set_num_threads(args.threads)
     agent, _, meta = load(args.run)
-    torch.set_flush_denormal(False)  # else denormal inputs read as zero, and none are counted
+    flush_denormals(False)  # else denormal inputs read as zero, and none are counted
     d, n = denormal_share(agent)
     print(f"{args.run}: episode {meta['loop']['episodes_done']}, {d} of {n} optimiser values denormal "
           f"({100 * d / n:.1f}%); {args.threads} thread(s), {args.updates} updates a measurement\n")
-    rates = {False: [], True: []}
+    rates = {mode: [] for mode in MODES}
     for _ in range(args.rounds):
-        for flush in rates:
-            rates[flush].append(rate(args.run, flush, args.updates))
+        for mode in rates:
+            rates[mode].append(rate(args.run, mode, args.updates))
     print("| denormals | updates/s (median; min-max) |")
     print("|---|---|")
-    for flush, r in rates.items():
+    for mode, r in rates.items():
         r = sorted(r)
-        print(f"| {'flushed to zero' if flush else 'kept'} | {np.median(r):.1f} ({r[0]:.1f}-{r[-1]:.1f}) |")
-    ratio = np.median(rates[True]) / np.median(rates[False])
-    print(f"\nflushed / kept: {ratio:.2f}x")
-
+        print(f"| {mode} | {np.median(r):.1f} ({r[0]:.1f}-{r[-1]:.1f}) |")
+    kept = np.median(rates["kept"])
+    print(f"\nflushed on every thread / kept: {np.median(rates['flushed to zero (every thread)']) / kept:.2f}x; "
+          f"on the calling thread only / kept: {np.median(rates['flushed on the calling thread only']) / kept:.2f}x")
 
 if __name__ == "__main__":
     main()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -126,15 +127,73 @@ def randn(shape, generator: torch.Generator | None, device: torch.device) -> tor
 def adam(params, lr: float) -> torch.optim.Adam:
     """Adam with the fused CPU kernel.
 
-    Also turns on flush-to-zero for denormal floats, for the whole process: after some
-    thousand updates many of Adam's second moments (squared gradients of weights that barely
-    matter) fall below float32's smallest normal number, 1.2e-38, and denormal arithmetic is
-    slow on x86 CPUs; flushed, the numbers change by less than 1e-38. The timings:
-    docs/results/defaults.md and bench_updates.md.
+    Also turns on flush-to-zero for denormal floats, for the whole process
+    (``flush_denormals``): after some thousand updates many of Adam's second moments (squared
+    gradients of weights that barely matter) fall below float32's smallest normal number,
+    1.2e-38, and denormal arithmetic is slow on x86 CPUs; flushed, the numbers change by less
+    than 1e-38. The timings: docs/results/defaults.md and bench_updates.md.
     """
-    torch.set_flush_denormal(True)
+    flush_denormals()
     keep_freed_memory()
     return torch.optim.Adam(params, lr=lr, fused=True)
+
+
+_OPENMP_CALLBACK = None  # the ctypes function type of an OpenMP region's body, made once
+
+
+def flush_denormals(on: bool = True) -> bool:
+    """Flush denormal floats to zero (``on``), or stop, on every thread torch computes on.
+
+    ``torch.set_flush_denormal`` sets the flags (MXCSR) of the calling thread only. Threads
+    take them from the thread that starts them, and torch's OpenMP workers start at its first
+    parallel operation, usually long before an agent is built: so, with 2 threads, half of
+    every kernel went on running on denormals (benchmarks/bench_denormals.py). Here each
+    worker of the OpenMP pool sets its own flags too, in one parallel region entered through
+    the OpenMP runtime torch loaded (GNU libgomp on Linux, whose ``GOMP_parallel`` Intel's
+    runtime provides as well). Returns whether the CPU has the flags (torch's answer); where
+    no such runtime is loaded (macOS, Windows builds), only the calling thread's change.
+    """
+    import ctypes
+
+    global _OPENMP_CALLBACK
+    supported = torch.set_flush_denormal(on)
+    runtime = _openmp_runtime()
+    if supported and runtime is not None:
+        if _OPENMP_CALLBACK is None:
+            _OPENMP_CALLBACK = ctypes.CFUNCTYPE(None, ctypes.c_void_p)
+            runtime.GOMP_parallel.argtypes = [_OPENMP_CALLBACK, ctypes.c_void_p, ctypes.c_uint, ctypes.c_uint]
+            runtime.GOMP_parallel.restype = None
+        def each_thread(_):
+            torch.set_flush_denormal(on)
+
+        # every worker that may serve later (the pool grows up to the CPUs); returns when all ran it
+        threads = max(torch.get_num_threads(), os.cpu_count() or 1)
+        runtime.GOMP_parallel(_OPENMP_CALLBACK(each_thread), None, threads, 0)
+    return supported
+
+
+def _openmp_runtime():
+    """The OpenMP runtime loaded into this process (libgomp or libiomp), or None."""
+    import ctypes
+    import sys
+
+    if not sys.platform.startswith("linux"):
+        return None
+    try:
+        with open("/proc/self/maps") as maps:
+            paths = {line.split()[-1] for line in maps if "omp" in line.rsplit("/", 1)[-1]}
+    except OSError:
+        return None
+    for path in sorted(paths):
+        name = path.rsplit("/", 1)[-1]
+        if name.startswith(("libgomp", "libiomp")):
+            try:
+                lib = ctypes.CDLL(path)
+            except OSError:
+                continue
+            if hasattr(lib, "GOMP_parallel"):  # in both runtimes (GCC >= 4.9's ABI)
+                return lib
+    return None
 
 
 _M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3  # glibc's mallopt parameters (malloc.h)

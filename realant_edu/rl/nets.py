@@ -5,7 +5,7 @@ layer after the first, so each layer sees the raw observation again. With ``hidd
 that is three ReLU layers of 256; ``dense=False`` gives the plain MLP of the ablation.
 
 The ensemble stores the weights of all N critics stacked, ``(N, fan_in, fan_out)``, and
-evaluates them with one batched matmul per layer (``torch.baddbmm``). On this CPU that is
+evaluates them with batched matmuls over the members (``torch.bmm``). On this CPU that is
 faster than a Python loop over N modules (dependencies-measured.md section 6), and its
 optional bfloat16 matmuls faster again (benchmarks/bench_updates.py).
 """

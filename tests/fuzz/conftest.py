@@ -79,6 +79,6 @@ def pytest_terminal_summary(terminalreporter):
 def _denormals():
     """Hypothesis draws subnormal floats, which it cannot do once an agent built earlier in
     this process has turned on flush-to-zero (realant_edu.rl.common.adam); turn it off."""
-    import torch
+    from realant_edu.rl.common import flush_denormals
 
-    torch.set_flush_denormal(False)
+    flush_denormals(False)
