@@ -46,7 +46,7 @@ def main() -> None:
     for run in args.runs:
         episodes, seconds = blocks(run)
         series[run.name] = (episodes, seconds)
-        for start in range(int(episodes.min()) // 10 * 10, int(episodes.max()) + 1, 10):
+        for start in range((int(episodes.min()) - 1) // 10 * 10, int(episodes.max()), 10):
             part = seconds[(episodes > start) & (episodes <= start + 10)]
             if len(part):
                 inside = np.mean(np.abs(part / args.bench - 1) <= TOLERANCE)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -163,12 +162,15 @@ def flush_denormals(on: bool = True) -> bool:
             _OPENMP_CALLBACK = ctypes.CFUNCTYPE(None, ctypes.c_void_p)
             runtime.GOMP_parallel.argtypes = [_OPENMP_CALLBACK, ctypes.c_void_p, ctypes.c_uint, ctypes.c_uint]
             runtime.GOMP_parallel.restype = None
+
         def each_thread(_):
             torch.set_flush_denormal(on)
 
-        # every worker that may serve later (the pool grows up to the CPUs); returns when all ran it
-        threads = max(torch.get_num_threads(), os.cpu_count() or 1)
-        runtime.GOMP_parallel(_OPENMP_CALLBACK(each_thread), None, threads, 0)
+        # torch's threads as set now (set them first: a worker started later by a larger count
+        # takes the caller's flags, but an idle one kept from before does not); returns when all
+        # ran it. No more than torch's count: in a forked child torch keeps 1, and libgomp hangs
+        # starting threads there.
+        runtime.GOMP_parallel(_OPENMP_CALLBACK(each_thread), None, torch.get_num_threads(), 0)
     return supported
 
 

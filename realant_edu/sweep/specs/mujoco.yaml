@@ -15,11 +15,11 @@ sizes:
   paper: {trials: 120}
   stand-lesson:
     # REDQ stand alone with lesson 08's smaller REDQ (rl.presets.REDQ_LESSON's agent: 2 x 256,
-    # 1000 updates an episode, the actor every 5th), 30 episodes, 3 seeds: whether a learner
+    # 1000 updates an episode, the actor every 5th), 30 episodes, 5 seeds: whether a learner
     # finds the best constant command's true_return (stand's goal) within one session's time
-    trials: 3
+    trials: 5
     fixed: {episodes: 30, hidden: [256, 256], updates_per_episode: 1000, policy_delay: 5}
-    grid: {algo: [redq], task: [stand], seed: [0, 1, 2]}
+    grid: {algo: [redq], task: [stand], seed: [0, 1, 2, 3, 4]}
   smoke:
     trials: 12
     fixed: {episodes: 2, random_episodes: 1, eval_every: 1, eval_episodes: 1, updates_per_episode: 2, threads: 1}
