@@ -90,5 +90,6 @@ def main() -> None:
     print(f"\nflushed on every thread / kept: {np.median(rates['flushed to zero (every thread)']) / kept:.2f}x; "
           f"on the calling thread only / kept: {np.median(rates['flushed on the calling thread only']) / kept:.2f}x")
 
+
 if __name__ == "__main__":
     main()

@@ -220,10 +220,15 @@ def load_agent(agent: torch.nn.Module, stem: str | Path) -> dict[str, Any]:
     except Exception as err:  # noqa: BLE001 - safetensors raises several types on damaged bytes
         raise CheckpointError(f"cannot read checkpoint {path}: {err} (corrupt or truncated file?)") from None
     own = agent.state_dict()
-    if meta["format"] == FORMAT_V1:
-        tensors = _migrate_v1(tensors, agent)
-    if meta["format"] in (FORMAT_V1, FORMAT_V2):
-        tensors = _migrate_v2(tensors, meta, agent)
+    try:
+        if meta["format"] == FORMAT_V1:
+            tensors = _migrate_v1(tensors, agent)
+        if meta["format"] in (FORMAT_V1, FORMAT_V2):
+            tensors = _migrate_v2(tensors, meta, agent)
+    except (KeyError, IndexError, ValueError, RuntimeError) as err:  # tensors missing, extra or of other shapes
+        raise CheckpointError(f"checkpoint {path} ({meta['format']}) does not migrate to this {type(agent).__name__}'s "
+                              f"critics: {type(err).__name__}: {err}; the file is damaged or of another architecture "
+                              "(build the agent with its config)") from None
     saved = {k[len("agent/"):]: v for k, v in tensors.items() if k.startswith("agent/")}
     wrong = sorted(k for k in own.keys() | saved.keys()
                    if k not in own or k not in saved or own[k].shape != saved[k].shape)

@@ -8,7 +8,7 @@ import pytest
 import torch
 
 from realant_edu import robot
-from realant_edu.rl.checkpoint import CheckpointWarning, load_agent, save_agent
+from realant_edu.rl.checkpoint import CheckpointError, CheckpointWarning, load_agent, save_agent
 from realant_edu.rl.plot import read_csv
 from realant_edu.rl.train import Run, TrainConfig, make_agent
 
@@ -180,9 +180,11 @@ def _assert_next_update_as_recorded(agent, expected):
     torch.testing.assert_close(q, torch.tensor(expected["q_after_next_update"]), rtol=1e-5, atol=1e-6)
 
 
-def test_a_v1_checkpoint_with_input_major_critic_weights_loads_and_continues(tmp_path):
+@pytest.mark.parametrize("input_major", [True, False])
+def test_a_v1_checkpoint_with_input_major_critic_weights_loads_and_continues(tmp_path, input_major):
     """Checkpoints of realant_edu 0.1.0 (format v1, no hash) stored the critics' w_x as (in, N,
-    widths): the v2 fixture rewritten that way loads, with a warning, through both migrations."""
+    widths), the last of them member-major already: the v2 fixture rewritten either way loads,
+    with a warning, through both migrations."""
     from pathlib import Path
 
     from safetensors.torch import load_file, save_file
@@ -190,7 +192,8 @@ def test_a_v1_checkpoint_with_input_major_critic_weights_loads_and_continues(tmp
     data = Path(__file__).parent / "data"
     tensors = load_file(str(data / "redq-v2.safetensors"))
     for k in ("agent/critic.w_x", "agent/critic_target.w_x", "optim/critic/0/exp_avg", "optim/critic/0/exp_avg_sq"):
-        tensors[k] = tensors[k].transpose(0, 1).contiguous()
+        if input_major:
+            tensors[k] = tensors[k].transpose(0, 1).contiguous()
     save_file(tensors, str(tmp_path / "ck.safetensors"))
     meta = json.loads((data / "redq-v2.json").read_text())
     meta.pop("tensors_sha256")  # v1 files had no hash: they load with a warning
@@ -200,3 +203,23 @@ def test_a_v1_checkpoint_with_input_major_critic_weights_loads_and_continues(tmp
     with pytest.warns(CheckpointWarning):
         load_agent(agent, tmp_path / "ck")
     _assert_next_update_as_recorded(agent, expected)
+
+
+def test_a_v2_checkpoint_whose_critic_state_does_not_migrate_is_a_checkpoint_error(tmp_path):
+    """A consistent v2 file (its hash matches) with an optimiser state for a parameter the v2
+    critic never had: a CheckpointError, not the migration's IndexError."""
+    import hashlib
+    from pathlib import Path
+
+    from safetensors.torch import load_file, save_file
+
+    data = Path(__file__).parent / "data"
+    tensors = load_file(str(data / "redq-v2.safetensors"))
+    tensors["optim/critic/42/exp_avg"] = torch.zeros(3)
+    save_file(tensors, str(tmp_path / "ck.safetensors"))
+    meta = json.loads((data / "redq-v2.json").read_text())
+    meta["tensors_sha256"] = hashlib.sha256((tmp_path / "ck.safetensors").read_bytes()).hexdigest()
+    (tmp_path / "ck.json").write_text(json.dumps(meta))
+    expected = json.loads((data / "redq-v2.expected.json").read_text())
+    with pytest.raises(CheckpointError, match=r"checkpoint v2\) does not migrate.*IndexError"):
+        load_agent(make_agent("redq", OBS, ACT, expected["config"]), tmp_path / "ck")
