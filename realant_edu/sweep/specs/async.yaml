@@ -14,10 +14,11 @@ sizes:
   paper: {trials: 20}
   lesson:
     # lesson 08's smaller REDQ (rl.presets.REDQ_LESSON's agent: 2 x 256, 1000 updates an
-    # episode, the actor every 5th), 40 episodes, 3 seeds: the comparison one 2-core session fits
-    trials: 6
+    # episode, the actor every 5th), 40 episodes, 5 seeds: the comparison a 2-core machine
+    # gives in about 2 hours (seeds 0-2 first, then 3 and 4 on the same folder)
+    trials: 10
     fixed: {episodes: 40, hidden: [256, 256], updates_per_episode: 1000, policy_delay: 5, threads: 1}
-    grid: {seed: [0, 1, 2]}
+    grid: {seed: [0, 1, 2, 3, 4]}
   smoke:
     trials: 2
     fixed: {episodes: 2, random_episodes: 1, eval_every: 1, eval_episodes: 1, updates_per_episode: 2, threads: 1}

@@ -20,6 +20,11 @@ sizes:
     trials: 5
     fixed: {episodes: 30, hidden: [256, 256], updates_per_episode: 1000, policy_delay: 5}
     grid: {algo: [redq], task: [stand], seed: [0, 1, 2, 3, 4]}
+  stand-lesson-60:
+    # the same 5 trials taken on to 60 episodes: run it on stand-lesson's folder and they resume
+    trials: 5
+    fixed: {episodes: 60, hidden: [256, 256], updates_per_episode: 1000, policy_delay: 5}
+    grid: {algo: [redq], task: [stand], seed: [0, 1, 2, 3, 4]}
   smoke:
     trials: 12
     fixed: {episodes: 2, random_episodes: 1, eval_every: 1, eval_episodes: 1, updates_per_episode: 2, threads: 1}
