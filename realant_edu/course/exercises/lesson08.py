@@ -199,10 +199,27 @@ def _test_subset(f, rng: np.random.Generator) -> None:
 
 
 # -- 08.6 REDQ's ensemble target -----------------------------------------------------------
+def _move_online_critics(agent: REDQ, rng: np.random.Generator) -> None:
+    """Move the online critics away from their targets, as some updates would: in a new agent
+    the two are copies, and an answer that reads agent.critic would give the right numbers."""
+    with torch.no_grad():
+        for p in agent.critic.parameters():
+            p.add_(torch.from_numpy(rng.normal(0.0, 0.05, p.shape)).to(p.dtype))
+
+
+def _redq_target_from_online_critics(agent: REDQ, b, subset) -> torch.Tensor:
+    """A typical mistake: the target read from the online critics instead of agent.critic_target."""
+    with torch.no_grad():
+        next_act, next_log_pi = agent.actor(b["next_obs"], generator=agent.generator)
+        q = agent.critic(b["next_obs"], next_act, idx=subset)
+        return soft_target(b["rew"], b["terminated"], q, next_log_pi, agent.log_alpha.exp(), agent.cfg.gamma)
+
+
 def _test_redq_target(f, rng: np.random.Generator) -> None:
     for n, m in ((10, 2), (5, 3)):
         cfg = REDQConfig(**SMALL, n_critics=n, n_target=m, init_alpha=0.1)
         agent = REDQ(OBS, ACT, cfg, seed=int(rng.integers(1 << 30)))
+        _move_online_critics(agent, rng)
         b = _batch(rng)
         subset = sample_subset(n, m, agent.generator)
         state = agent.generator.get_state()
@@ -359,6 +376,7 @@ register(
                         "SUBSET only"),
             WrongAnswer(lambda agent, b, subset: redq_batch_target(agent, b, torch.arange(len(subset))),
                         "not the first M"),
+            WrongAnswer(_redq_target_from_online_critics, "TARGET critics"),
         ],
     ),
     Exercise(
