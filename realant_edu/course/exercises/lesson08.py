@@ -199,12 +199,14 @@ def _test_subset(f, rng: np.random.Generator) -> None:
 
 
 # -- 08.6 REDQ's ensemble target -----------------------------------------------------------
-def _move_online_critics(agent: REDQ, rng: np.random.Generator) -> None:
-    """Move the online critics away from their targets, as some updates would: in a new agent
-    the two are copies, and an answer that reads agent.critic would give the right numbers."""
+def _as_after_some_updates(agent: REDQ, rng: np.random.Generator) -> None:
+    """Move the online critics away from their targets and the temperature away from its
+    start, as some updates would: in a new agent the critics are copies and alpha is
+    cfg.init_alpha, so an answer reading agent.critic or cfg.init_alpha would give the right numbers."""
     with torch.no_grad():
         for p in agent.critic.parameters():
             p.add_(torch.from_numpy(rng.normal(0.0, 0.05, p.shape)).to(p.dtype))
+        agent.log_alpha.add_(float(rng.uniform(0.5, 1.0)))
 
 
 def _redq_target_from_online_critics(agent: REDQ, b, subset) -> torch.Tensor:
@@ -215,11 +217,19 @@ def _redq_target_from_online_critics(agent: REDQ, b, subset) -> torch.Tensor:
         return soft_target(b["rew"], b["terminated"], q, next_log_pi, agent.log_alpha.exp(), agent.cfg.gamma)
 
 
+def _redq_target_with_initial_alpha(agent: REDQ, b, subset) -> torch.Tensor:
+    """A typical mistake: the temperature taken from the config, where it only starts."""
+    with torch.no_grad():
+        next_act, next_log_pi = agent.actor(b["next_obs"], generator=agent.generator)
+        q = agent.critic_target(b["next_obs"], next_act, idx=subset)
+        return soft_target(b["rew"], b["terminated"], q, next_log_pi, agent.cfg.init_alpha, agent.cfg.gamma)
+
+
 def _test_redq_target(f, rng: np.random.Generator) -> None:
     for n, m in ((10, 2), (5, 3)):
         cfg = REDQConfig(**SMALL, n_critics=n, n_target=m, init_alpha=0.1)
         agent = REDQ(OBS, ACT, cfg, seed=int(rng.integers(1 << 30)))
-        _move_online_critics(agent, rng)
+        _as_after_some_updates(agent, rng)
         b = _batch(rng)
         subset = sample_subset(n, m, agent.generator)
         state = agent.generator.get_state()
@@ -239,6 +249,8 @@ def _test_redq_target(f, rng: np.random.Generator) -> None:
             (r + cfg.gamma * (1 - d) * (all_q[subset].mean(0) - alpha * lp), "the MIN over the subset, not the mean"),
             (soft_target(r, d, online[subset], lp, alpha, cfg.gamma), "use the TARGET critics, agent.critic_target"),
             (soft_target(r, d, all_q[subset], lp, 0.0, cfg.gamma), "subtract the entropy term alpha log pi"),
+            (soft_target(r, d, all_q[subset], lp, cfg.init_alpha, cfg.gamma),
+             "alpha is agent.log_alpha.exp(), which learns: cfg.init_alpha is only where it starts"),
         ])
         if agent.generator.get_state().equal(state):
             raise Wrong("your REDQ target drew nothing from agent.generator: sample a' ~ pi(.|s') with "
@@ -377,6 +389,7 @@ register(
             WrongAnswer(lambda agent, b, subset: redq_batch_target(agent, b, torch.arange(len(subset))),
                         "not the first M"),
             WrongAnswer(_redq_target_from_online_critics, "TARGET critics"),
+            WrongAnswer(_redq_target_with_initial_alpha, "cfg.init_alpha is only where it starts"),
         ],
     ),
     Exercise(
