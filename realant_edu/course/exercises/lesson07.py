@@ -10,6 +10,7 @@ on whole agents (weight for weight), and the trained agent on fixed-seed episode
 from __future__ import annotations
 
 import copy
+from dataclasses import replace
 from functools import lru_cache
 
 import numpy as np
@@ -241,13 +242,53 @@ def _update_hint(where: str, step: int, delay: int, actor_step: bool) -> str:
             f"and only then; update {step} {'is' if actor_step else 'is not'} an actor step")
 
 
+def _move_online_from_targets(agents, rng: np.random.Generator) -> None:
+    """Move the online actor and critics away from their targets, the same way in each agent, as
+    some updates would: in a new TD3 the targets are exact copies, so an update whose target read
+    agent.actor or agent.critic would give the right numbers."""
+    with torch.no_grad():
+        for group in ("actor", "critic"):
+            for params in zip(*(getattr(agent, group).parameters() for agent in agents)):
+                noise = torch.from_numpy(rng.normal(0.0, 0.05, params[0].shape)).to(params[0].dtype)
+                for p in params:
+                    p.add_(noise)
+
+
+# typical mistakes of the target, each found by replaying it from the agent before the update
+_TARGET_MISTAKES = {
+    "online actor": "the target action a' comes from the TARGET actor, agent.actor_target(next_obs), not agent.actor "
+                    "(in a new agent the two are copies, but they part as soon as the actor learns)",
+    "online critic": "the target's Q values come from the TARGET critics, agent.critic_target(next_obs, a'), not "
+                     "agent.critic (in a new agent they are copies, but they part as soon as the critics learn)",
+    "default gamma": "discount by agent.cfg.gamma ({gamma:g} here), not 0.99",
+    "default policy noise": "scale the smoothing noise by agent.cfg.policy_noise ({policy_noise:g} here), not 0.2",
+    "default noise clip": "clip the smoothing noise to agent.cfg.noise_clip ({noise_clip:g} here), not 0.5",
+}
+
+
+def _target_mistake(mine: TD3, before: TD3, batch: dict[str, np.ndarray]) -> str | None:
+    """Which of the typical target mistakes, replayed on a copy of ``before`` (the agent before
+    the update), gives the critic weights ``mine`` has; None when none does."""
+    for bug, hint in _TARGET_MISTAKES.items():
+        replay = copy.deepcopy(before)
+        _buggy_update(bug)(replay, {k: v.copy() for k, v in batch.items()})
+        if all(torch.allclose(a, b, atol=1e-6, rtol=1e-5)
+               for a, b in zip(mine.critic.state_dict().values(), replay.critic.state_dict().values())):
+            c = before.cfg
+            return hint.format(gamma=c.gamma, policy_noise=c.policy_noise, noise_clip=c.noise_clip)
+    return None
+
+
 def _test_update(f, rng: np.random.Generator) -> None:
     for delay in (2, 3):
-        cfg = TD3Config(**SMALL, policy_delay=delay, tau=0.5)  # a large tau: a missing Polyak step shows at once
+        # a large tau: a missing Polyak step shows at once; gamma and the smoothing noise off the defaults
+        cfg = TD3Config(**SMALL, policy_delay=delay, tau=0.5, gamma=0.9, policy_noise=0.3, noise_clip=0.4)
         seed = int(rng.integers(1 << 30))
         mine, lib = TD3(OBS, ACT, cfg, seed), TD3(OBS, ACT, cfg, seed)
+        _move_online_from_targets((mine, lib), rng)
         for step in range(1, 2 * delay + 2):
             batch = _numpy_batch(rng)
+            before = copy.deepcopy(lib)
             want = td3_update(lib, {k: v.copy() for k, v in batch.items()})
             info = f(mine, {k: v.copy() for k, v in batch.items()})
             if mine.updates != lib.updates:
@@ -255,9 +296,11 @@ def _test_update(f, rng: np.random.Generator) -> None:
                             "once per call, before deciding whether this is an actor step")
             where = _first_difference(mine, lib)
             if where is not None:
+                mistake = _target_mistake(mine, before, batch) if where.startswith("critic.") else None
                 raise Wrong(f"after update {step} (policy_delay {delay}) your agent's {where} differs from the "
                             f"library's TD3 started from the same weights: "
-                            + _update_hint(where, step, delay, step % delay == 0))
+                            + (f"the critic step differs: {mistake}" if mistake
+                               else _update_hint(where, step, delay, step % delay == 0)))
             if not isinstance(info, dict) or "critic_loss" not in info:
                 raise Wrong(f"return a dict with at least 'critic_loss' (a float), got {info!r:.80}")
             assert_close(as_array(info["critic_loss"], (), "info['critic_loss']"), want["critic_loss"], 1e-4,
@@ -281,12 +324,19 @@ def _build(cls, cfg: TD3Config, seed: int = 0):
 
 def _test_agent_parts(cls, rng: np.random.Generator) -> None:
     _own_class(cls)
-    cfg = TD3Config(**SMALL)
+    cfg = TD3Config(**SMALL, lr=1e-3)  # not the default sizes or learning rate: the answer must use cfg's
     agent = _build(cls, cfg, seed=int(rng.integers(1 << 30)))
     try:
         check_agent(agent, OBS, ACT)
     except AgentError as e:
         raise Wrong(str(e)) from None
+    lib = TD3(OBS, ACT, cfg)
+    for name in ("actor", "critic"):
+        mine_shapes = {k: tuple(v.shape) for k, v in getattr(agent, name).state_dict().items()}
+        lib_shapes = {k: tuple(v.shape) for k, v in getattr(lib, name).state_dict().items()}
+        if mine_shapes != lib_shapes:
+            raise Wrong(f"self.{name}'s layers are not those cfg asks for (cfg.hidden {cfg.hidden}, cfg.dense "
+                        f"{cfg.dense}): build it from cfg.hidden and cfg.dense, not sizes of your own")
     for online, target in (("actor", "actor_target"), ("critic", "critic_target")):
         net, tnet = getattr(agent, online, None), getattr(agent, target, None)
         if not isinstance(tnet, torch.nn.Module):
@@ -308,12 +358,17 @@ def _test_agent_parts(cls, rng: np.random.Generator) -> None:
         in_opt = {id(p) for group in opt.param_groups for p in group["params"]}
         if in_opt != {id(p) for p in net.parameters()}:
             raise Wrong(f"self.optimizers[{name!r}] must hold exactly self.{name}'s parameters")
+        rates = sorted({group["lr"] for group in opt.param_groups})
+        if rates != [cfg.lr]:
+            raise Wrong(f"self.optimizers[{name!r}] learns at lr {', '.join(f'{r:g}' for r in rates)}, but cfg.lr is "
+                        f"{cfg.lr:g}: build it as adam(params, cfg.lr)")
 
 
 def _test_agent_acts(cls, rng: np.random.Generator) -> None:
     _own_class(cls)
     cfg = TD3Config(**SMALL, exploration_noise=0.2)
     agent = _build(cls, cfg, seed=int(rng.integers(1 << 30)))
+    _move_online_from_targets((agent,), rng)  # in a new agent actor_target is a copy of the actor
     obs = rng.normal(0, 0.1, OBS).astype(np.float32)
     det = np.asarray(agent.act(obs, deterministic=True), np.float64)
     again = np.asarray(agent.act(obs.copy(), deterministic=True), np.float64)
@@ -321,8 +376,10 @@ def _test_agent_acts(cls, rng: np.random.Generator) -> None:
                  hint="deterministic=True means no exploration noise")
     with torch.no_grad():
         pi = agent.actor(torch.as_tensor(obs).unsqueeze(0))[0].numpy()
-    assert_close(det, pi, 1e-6,
-                 "your deterministic action", hint="deterministic=True returns pi(s), the actor's output")
+        slow = agent.actor_target(torch.as_tensor(obs).unsqueeze(0))[0].numpy()
+    assert_close(det, pi, 1e-6, "your deterministic action", hint="deterministic=True returns pi(s), the actor's output",
+                 diagnoses=[(slow, "act with self.actor, the policy that learns, not self.actor_target (its slow "
+                                   "copy, only for building targets)")])
     noisy = np.array([agent.act(obs) for _ in range(400)], np.float64)
     if np.any(np.abs(noisy) > 1.0):
         raise Wrong(f"an exploring action left [-1, 1] ({noisy.min():.3f} .. {noisy.max():.3f}): clip it")
@@ -414,13 +471,25 @@ def _buggy_agent(bug: str):
     """A class like MyTD3 with one typical mistake (the agent's wrong answers)."""
 
     def __init__(self, obs_dim, act_dim, cfg=TD3Config(), seed=0):
-        TD3.__init__(self, obs_dim, act_dim, cfg, seed)
+        TD3.__init__(self, obs_dim, act_dim, replace(cfg, hidden=TD3Config().hidden) if bug == "own sizes" else cfg,
+                     seed)
+        self.cfg = cfg
         if bug == "shared target":
             self.actor_target = self.actor
         if bug == "target requires grad":
             self.critic_target.requires_grad_(True)
+        if bug == "default lr":
+            for opt in self.optimizers.values():
+                for group in opt.param_groups:
+                    group["lr"] = TD3Config().lr
 
     def act(self, obs, deterministic=False):
+        if bug == "acts with the target":
+            with torch.no_grad():
+                a = self.actor_target(torch.as_tensor(obs, dtype=torch.float32).unsqueeze(0))[0]
+                if not deterministic:
+                    a = a + self.cfg.exploration_noise * torch.randn(a.shape, generator=self.generator)
+                return a.clamp(-1.0, 1.0).numpy()
         a = TD3.act(self, obs, deterministic=False if bug == "always explores" else deterministic)
         return a
 
@@ -434,12 +503,17 @@ def _buggy_update(bug: str):
 
     def update(agent, batch):
         b, c = {k: torch.from_numpy(v) for k, v in batch.items()}, agent.cfg
+        actor_t = agent.actor if bug == "online actor" else agent.actor_target
+        critic_t = agent.critic if bug == "online critic" else agent.critic_target
         with torch.no_grad():
-            noise = torch.randn(b["act"].shape, generator=agent.generator) * c.policy_noise
-            next_act = smoothed_target_action(agent.actor_target(b["next_obs"]), noise, c.noise_clip)
+            noise = torch.randn(b["act"].shape, generator=agent.generator) * (
+                0.2 if bug == "default policy noise" else c.policy_noise)
+            next_act = smoothed_target_action(actor_t(b["next_obs"]), noise,
+                                              0.5 if bug == "default noise clip" else c.noise_clip)
             if bug == "no smoothing":
-                next_act = agent.actor_target(b["next_obs"])
-            y = clipped_double_q_target(b["rew"], b["terminated"], agent.critic_target(b["next_obs"], next_act), c.gamma)
+                next_act = actor_t(b["next_obs"])
+            y = clipped_double_q_target(b["rew"], b["terminated"], critic_t(b["next_obs"], next_act),
+                                        0.99 if bug == "default gamma" else c.gamma)
         loss = critic_loss(agent.critic(b["obs"], b["act"]), y)
         if bug != "no zero_grad":
             agent.optimizers["critic"].zero_grad()
@@ -531,6 +605,11 @@ register(
             WrongAnswer(_buggy_update("no smoothing"), "the critic step differs"),
             WrongAnswer(_buggy_update("no delay"), "only when agent.updates"),
             WrongAnswer(_buggy_update("no polyak"), "Polyak averaging (with cfg.tau)"),
+            WrongAnswer(_buggy_update("online actor"), "the TARGET actor, agent.actor_target"),
+            WrongAnswer(_buggy_update("online critic"), "the TARGET critics, agent.critic_target"),
+            WrongAnswer(_buggy_update("default gamma"), "agent.cfg.gamma (0.9 here)"),
+            WrongAnswer(_buggy_update("default policy noise"), "agent.cfg.policy_noise (0.3 here)"),
+            WrongAnswer(_buggy_update("default noise clip"), "agent.cfg.noise_clip (0.4 here)"),
         ],
     ),
     Exercise(
@@ -545,6 +624,9 @@ register(
             WrongAnswer(_buggy_agent("shared target"), "shares weights"),
             WrongAnswer(_buggy_agent("target requires grad"), "require gradients"),
             WrongAnswer(_buggy_agent("always explores"), "no exploration noise"),
+            WrongAnswer(_buggy_agent("acts with the target"), "not self.actor_target"),
+            WrongAnswer(_buggy_agent("own sizes"), "build it from cfg.hidden and cfg.dense"),
+            WrongAnswer(_buggy_agent("default lr"), "adam(params, cfg.lr)"),
         ],
     ),
     Exercise(
