@@ -12,10 +12,10 @@ import numpy as np
 import torch
 
 from realant_edu.course.check import Exercise, Wrong, WrongAnswer, as_array, assert_close, register
-from realant_edu.course.exercises.lesson07 import ACT, OBS, SMALL, B, _batch, _tensor
+from realant_edu.course.exercises.lesson07 import ACT, OBS, SMALL, B, _batch, _move_online_from_targets, _tensor
 from realant_edu.envs import push_frame
 from realant_edu.rl.buffer import store_episode
-from realant_edu.rl.td3 import TD3, TD3Config, actor_step, clipped_double_q_target, td3_target
+from realant_edu.rl.td3 import TD3, TD3Config, actor_step, clipped_double_q_target, smoothed_target_action, td3_target
 
 
 def _episode(rng: np.random.Generator, steps: int, terminal_at: int | None = None):
@@ -56,18 +56,30 @@ def _test_store_episode(f, rng: np.random.Generator) -> None:
 
 def _test_bug_target(f, rng: np.random.Generator) -> None:
     agent = TD3(OBS, ACT, TD3Config(**SMALL), seed=int(rng.integers(1 << 30)))
+    _move_online_from_targets((agent,), rng)  # in a new agent the targets are copies of the online nets
     b = _batch(rng)
     state = agent.generator.get_state()
     want = td3_target(agent, b)
     agent.generator.set_state(state)
     got = _tensor(f(agent, {k: v.clone() for k, v in b.items()}), "the buggy TD3's target", (B,))
+    c = agent.cfg
+    agent.generator.set_state(state)
     with torch.no_grad():
+        noise = torch.randn(b["act"].shape, generator=agent.generator) * c.policy_noise
         unsmoothed = clipped_double_q_target(b["rew"], b["terminated"],
                                              agent.critic_target(b["next_obs"], agent.actor_target(b["next_obs"])),
-                                             agent.cfg.gamma)
+                                             c.gamma)
+        online_actor = clipped_double_q_target(b["rew"], b["terminated"], agent.critic_target(
+            b["next_obs"], smoothed_target_action(agent.actor(b["next_obs"]), noise, c.noise_clip)), c.gamma)
+        online_critic = clipped_double_q_target(b["rew"], b["terminated"], agent.critic(
+            b["next_obs"], smoothed_target_action(agent.actor_target(b["next_obs"]), noise, c.noise_clip)), c.gamma)
     assert_close(got, want, 1e-5, "the target of the TD3 under repair", diagnoses=[
         (unsmoothed, "the smoothing noise never reaches the critics: the target critics must be evaluated at the "
-                     "SMOOTHED target action (target policy smoothing)")])
+                     "SMOOTHED target action (target policy smoothing)"),
+        (online_actor, "the target action comes from the TARGET actor, agent.actor_target, not agent.actor (in a new "
+                       "agent the two are copies, but they part as soon as the actor learns)"),
+        (online_critic, "the target's Q values come from the TARGET critics, agent.critic_target, not agent.critic"),
+    ])
 
 
 def _test_bug_actor_step(f, rng: np.random.Generator) -> None:
@@ -130,6 +142,18 @@ def _bug(name: str):
             next_q = agent.critic_target(b["next_obs"], next_act)
             return b["rew"] + c.gamma * (1 - b["terminated"]) * next_q.min(0).values
 
+    def target_fixed_with(actor: str, critic: str):
+        """The target repaired, but rewritten with the online networks (a wrong fix)."""
+        def target(agent, b):
+            c = agent.cfg
+            with torch.no_grad():
+                noise = torch.randn(b["act"].shape, generator=agent.generator) * c.policy_noise
+                next_act = getattr(agent, actor)(b["next_obs"])
+                smoothed = (next_act + noise.clamp(-c.noise_clip, c.noise_clip)).clamp(-1, 1)
+                next_q = getattr(agent, critic)(b["next_obs"], smoothed)
+                return b["rew"] + c.gamma * (1 - b["terminated"]) * next_q.min(0).values
+        return target
+
     def actor_step(agent, obs):
         loss = -agent.critic_target(obs, agent.actor(obs), idx=torch.tensor([0]))[0].mean()
         agent.optimizers["actor"].zero_grad()
@@ -143,7 +167,9 @@ def _bug(name: str):
         out[-1] = frame
         return out
 
-    return {"store_episode": store_episode, "target": target, "actor_step": actor_step, "push_frame": push_frame}[name]
+    return {"store_episode": store_episode, "target": target, "actor_step": actor_step, "push_frame": push_frame,
+            "target with the online actor": target_fixed_with("actor", "critic_target"),
+            "target with the online critics": target_fixed_with("actor_target", "critic")}[name]
 
 
 register(
@@ -160,7 +186,9 @@ register(
         reference=td3_target,
         tests=[_test_bug_target],
         timeout_s=60.0,
-        wrong_answers=[WrongAnswer(_bug("target"), "SMOOTHED target action")],
+        wrong_answers=[WrongAnswer(_bug("target"), "SMOOTHED target action"),
+                       WrongAnswer(_bug("target with the online actor"), "the TARGET actor, agent.actor_target"),
+                       WrongAnswer(_bug("target with the online critics"), "the TARGET critics, agent.critic_target")],
     ),
     Exercise(
         id="l07_bug_actor",
