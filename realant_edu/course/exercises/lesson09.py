@@ -194,9 +194,10 @@ def _test_temperature(f, rng: np.random.Generator) -> None:
 
 
 def _test_voltage(f, rng: np.random.Generator) -> None:
-    """Voltages just inside, just outside, far above (a LiPo on the bus) and 0 V (a silent servo)."""
+    """Voltages at both ends (the register reads 0.1 V steps: 11.0 and 12.6 V are readings), just
+    inside, just outside, far above (a LiPo on the bus) and 0 V (a silent servo)."""
     lo, hi = sc.VOLTAGE_RANGE_V
-    _one_off(f, rng, "voltage", [lo + 0.05, hi - 0.05, lo - 0.2, 0.0, hi + 0.2, 16.8])
+    _one_off(f, rng, "voltage", [lo, hi, lo + 0.05, hi - 0.05, lo - 0.2, 0.0, hi + 0.2, 16.8])
 
 
 def _test_no_reading(f, rng: np.random.Generator) -> None:
@@ -266,7 +267,7 @@ def _wrong_cal_angle(s, z, t):  # the offset as an angle (rad)
 
 
 def _servo_rules(temperature, voltage, *, pause=sc.PAUSE_TEMPERATURE_C, cutoff_ge=False, upper_voltage=True,
-                 both_hot=False, nan_check=True, first_only=False):
+                 both_hot=False, nan_check=True, first_only=False, ends_excluded=False):
     """The servo check with one rule switched to a typical mistake."""
     lo, hi = sc.VOLTAGE_RANGE_V
     out = []
@@ -280,7 +281,8 @@ def _servo_rules(temperature, voltage, *, pause=sc.PAUSE_TEMPERATURE_C, cutoff_g
             out.append((name, "overheated"))
         if t >= pause and (both_hot or not over):
             out.append((name, "hot"))
-        if (v < lo or (upper_voltage and v > hi)) and not (first_only and out and out[-1][0] == name):
+        outside = (v <= lo or (upper_voltage and v >= hi)) if ends_excluded else (v < lo or (upper_voltage and v > hi))
+        if outside and not (first_only and out and out[-1][0] == name):
             out.append((name, "voltage"))
     return out
 
@@ -315,6 +317,7 @@ register(
             WrongAnswer(lambda t, v: _servo_rules(t, v, cutoff_ge=True), "means above TEMPERATURE_CUTOFF_C"),
             WrongAnswer(lambda t, v: _servo_rules(t, v, both_hot=True), "not also 'hot'"),
             WrongAnswer(lambda t, v: _servo_rules(t, v, upper_voltage=False), "too high"),
+            WrongAnswer(lambda t, v: _servo_rules(t, v, ends_excluded=True), "ends included"),
             WrongAnswer(lambda t, v: _servo_rules(t, v, nan_check=False), "NaN compares False"),
             WrongAnswer(lambda t, v: _servo_rules(t, v, first_only=True), "several problems"),
             WrongAnswer(lambda t, v: [], "missed"),
