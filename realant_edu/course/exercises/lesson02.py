@@ -149,6 +149,11 @@ def _test_goal_packet(f, rng: np.random.Generator) -> None:
                                "(an angle past the end goes to the nearest end)")
         if got == p.write(sid, robot.ADDR_GOAL_POSITION, units.to_bytes(2, "big")):
             raise Wrong(what + ": Dynamixel sends the low byte first (little-endian)")
+        per_1024 = min(max(round(angle / math.radians(robot.SERVO_RANGE_DEG / 1024) + robot.SERVO_CENTRE), 0), 1023)
+        if per_1024 != units and got == _goal_write(sid, per_1024):
+            raise Wrong(what + f": one unit is {robot.SERVO_RANGE_DEG:g} / {robot.SERVO_UNITS_MAX} deg "
+                               f"(robot.SERVO_DEG_PER_UNIT): the 300 deg span from unit 0 to unit 1023, 1023 steps, "
+                               "not 1024")
         truncated = int(min(max(int(raw), 0), robot.SERVO_UNITS_MAX))
         if truncated != units and got == _goal_write(sid, truncated):
             raise Wrong(what + ": round to the NEAREST unit (round()), int() cuts towards zero")
@@ -172,6 +177,11 @@ def _no_clamp(sid, angle):
 
 def _truncated(sid, angle):
     units = min(max(int(angle / robot.SERVO_RAD_PER_UNIT + robot.SERVO_CENTRE), 0), 1023)
+    return p.write(sid, robot.ADDR_GOAL_POSITION, bytes([units & 0xFF, units >> 8]))
+
+
+def _units_of_1024(sid, angle):
+    units = min(max(round(angle / math.radians(300 / 1024) + robot.SERVO_CENTRE), 0), 1023)
     return p.write(sid, robot.ADDR_GOAL_POSITION, bytes([units & 0xFF, units >> 8]))
 
 
@@ -353,7 +363,8 @@ register(
         forbidden=[ax12.angle_to_units],
         tests=[_test_goal_packet],
         wrong_answers=[WrongAnswer(_big_endian, "low byte first"), WrongAnswer(_no_clamp, "0..1023"),
-                       WrongAnswer(_truncated, "NEAREST unit"), WrongAnswer(_no_centre, "512 units")],
+                       WrongAnswer(_truncated, "NEAREST unit"), WrongAnswer(_no_centre, "512 units"),
+                       WrongAnswer(_units_of_1024, "1023 steps, not 1024")],
     ),
     Exercise(
         id="l02_decode_status",
