@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from realant_edu import robot
-from realant_edu.course.check import Exercise, Wrong, WrongAnswer, as_array, assert_close, register
+from realant_edu.course.check import Exercise, Wrong, WrongAnswer, as_array, assert_close, fmt, register
 
 
 # -- action -> joint set-points ----------------------------------------------------------
@@ -34,6 +34,23 @@ def _test_action_random(f, rng: np.random.Generator) -> None:
         a = rng.uniform(-1, 1, 8)
         assert_close(f(a.copy()), robot.action_to_joint_targets(a), 1e-6,
                      f"your set-points for action {np.round(a, 3)}")
+
+
+def _test_action_unchanged(f, rng: np.random.Generator) -> None:
+    """The caller keeps its action (the agent stores it in its replay buffer): no change in place."""
+    a = rng.uniform(-1, 1, 8)
+    given = a.copy()
+    f(given)
+    if not np.array_equal(given, a):
+        raise Wrong(f"your mapping changed the action it was given, in place (now {fmt(given)}, was {fmt(a)}): "
+                    "the caller still needs it (an agent stores its action in the replay buffer); compute a new "
+                    "array (q = mid + a * half), no a *= ... or a += ...")
+
+
+def _in_place(a):
+    a *= robot.ACTION_HALF
+    a += robot.ACTION_MID
+    return a
 
 
 # -- forward kinematics: one foot tip ----------------------------------------------------
@@ -163,9 +180,10 @@ register(
         id="l01_action_to_targets",
         title="action in [-1, 1] to joint set-points in rad",
         reference=robot.action_to_joint_targets,
-        tests=[_test_action_endpoints, _test_action_random],
+        tests=[_test_action_endpoints, _test_action_random, _test_action_unchanged],
         wrong_answers=[
             WrongAnswer(lambda a: np.asarray(a) * robot.ACTION_HALF, "ACTION_MID"),
+            WrongAnswer(_in_place, "changed the action it was given, in place"),
             WrongAnswer(lambda a: np.rad2deg(robot.action_to_joint_targets(a)), "degrees"),
             WrongAnswer(lambda a: robot.ACTION_MID + np.asarray(a) * (robot.JOINT_UPPER - robot.JOINT_LOWER),
                         "HALF the range"),
