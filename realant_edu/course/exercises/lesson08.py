@@ -16,9 +16,10 @@ import torch
 
 from realant_edu.course.check import Exercise, Wrong, WrongAnswer, as_array, assert_close, register, requires_graph
 from realant_edu.course.exercises.lesson07 import ACT, OBS, SMALL, B, _batch, _numpy_batch, _tensor
-from realant_edu.rl.nets import squashed_gaussian_log_prob
+from realant_edu.rl.nets import polyak_, squashed_gaussian_log_prob
 from realant_edu.rl.redq import REDQ, REDQConfig, redq_batch_target, redq_update, sample_subset
-from realant_edu.rl.sac import SAC, SACConfig, sac_target, sac_update, soft_target, temperature_loss
+from realant_edu.rl.sac import SAC, SACConfig, sac_target, sac_update, soft_actor_loss, soft_target, temperature_loss
+from realant_edu.rl.td3 import critic_loss
 
 
 def _naive_log_prob(u, mu, std):
@@ -134,6 +135,7 @@ def _paired_updates(agent_class, cfg, reference, f, rng: np.random.Generator, up
     the group -> hint map of :func:`_compare`) and the info dict, and yields (step, info, want)."""
     seed = int(rng.integers(1 << 30))
     mine, lib = agent_class(OBS, ACT, cfg, seed), agent_class(OBS, ACT, cfg, seed)
+    _as_after_some_updates((mine, lib), rng)
     for step in range(1, updates + 1):
         batch = _numpy_batch(rng)
         want = reference(lib, {k: v.copy() for k, v in batch.items()})
@@ -148,11 +150,12 @@ def _paired_updates(agent_class, cfg, reference, f, rng: np.random.Generator, up
 
 _HINTS = {
     "critic": ("the critic step differs: the target under torch.no_grad() (a' and log pi(a'|s') SAMPLED from "
-               "agent.actor with agent.generator, the target critics, the soft target with alpha = exp(log_alpha)), "
-               "then the critic loss, zero_grad, backward, step"),
+               "agent.actor with agent.generator, the target critics, the soft target with alpha = exp(log_alpha) "
+               "and gamma = agent.cfg.gamma), then the critic loss, zero_grad, backward, step"),
     "actor": ("the actor step differs: a fresh reparametrised sample a, log pi = agent.actor(obs, "
               "generator=agent.generator) AFTER the target's, the actor loss mean(alpha log pi - Q(s, a)) with alpha "
-              "detached, backward only into the actor's parameters, step"),
+              "= exp(agent.log_alpha) detached (it learns: not cfg.init_alpha, where it starts), backward only into "
+              "the actor's parameters, step"),
     "critic_target": "the target critics move by Polyak averaging (tau) once per update, after the other steps",
     "alpha": ("the temperature step: your temperature loss on the actor step's log pi (detached), zero_grad, "
               "backward, step of optimizers['alpha']"),
@@ -161,7 +164,8 @@ _SAC_HINTS = {group: _HINTS[group] for group in ("critic", "actor", "critic_targ
 
 
 def _test_sac_update(f, rng: np.random.Generator) -> None:
-    cfg = SACConfig(**SMALL, init_alpha=0.2, tau=0.5)  # a large tau: a missing Polyak step shows at once
+    # a large tau: a missing Polyak step shows at once; gamma off the default: a hard-coded 0.99 shows
+    cfg = SACConfig(**SMALL, init_alpha=0.2, tau=0.5, gamma=0.9)
     for step, info, want in _paired_updates(SAC, cfg, sac_update, f, rng, 3, lambda step: _SAC_HINTS):
         assert_close(as_array(info["critic_loss"], (), "info['critic_loss']"), want["critic_loss"], 1e-4,
                      f"info['critic_loss'] of update {step}", hint="SAC's critic loss has a factor 1/2 (SAC eq. 5)")
@@ -199,14 +203,19 @@ def _test_subset(f, rng: np.random.Generator) -> None:
 
 
 # -- 08.6 REDQ's ensemble target -----------------------------------------------------------
-def _as_after_some_updates(agent: REDQ, rng: np.random.Generator) -> None:
+def _as_after_some_updates(agents, rng: np.random.Generator) -> None:
     """Move the online critics away from their targets and the temperature away from its
-    start, as some updates would: in a new agent the critics are copies and alpha is
-    cfg.init_alpha, so an answer reading agent.critic or cfg.init_alpha would give the right numbers."""
+    start, the same way in each agent, as some updates would: in a new agent the critics are
+    copies and alpha is cfg.init_alpha, so an answer reading agent.critic or cfg.init_alpha
+    would give the right numbers."""
     with torch.no_grad():
-        for p in agent.critic.parameters():
-            p.add_(torch.from_numpy(rng.normal(0.0, 0.05, p.shape)).to(p.dtype))
-        agent.log_alpha.add_(float(rng.uniform(0.5, 1.0)))
+        for params in zip(*(agent.critic.parameters() for agent in agents)):
+            noise = torch.from_numpy(rng.normal(0.0, 0.05, params[0].shape)).to(params[0].dtype)
+            for p in params:
+                p.add_(noise)
+        shift = float(rng.uniform(0.5, 1.0))
+        for agent in agents:
+            agent.log_alpha.add_(shift)
 
 
 def _redq_target_from_online_critics(agent: REDQ, b, subset) -> torch.Tensor:
@@ -229,7 +238,7 @@ def _test_redq_target(f, rng: np.random.Generator) -> None:
     for n, m in ((10, 2), (5, 3)):
         cfg = REDQConfig(**SMALL, n_critics=n, n_target=m, init_alpha=0.1)
         agent = REDQ(OBS, ACT, cfg, seed=int(rng.integers(1 << 30)))
-        _as_after_some_updates(agent, rng)
+        _as_after_some_updates((agent,), rng)
         b = _batch(rng)
         subset = sample_subset(n, m, agent.generator)
         state = agent.generator.get_state()
@@ -259,7 +268,7 @@ def _test_redq_target(f, rng: np.random.Generator) -> None:
 
 # -- 08.7 REDQ's update step ---------------------------------------------------------------
 def _test_redq_update(f, rng: np.random.Generator) -> None:
-    cfg = REDQConfig(**SMALL, n_critics=5, n_target=2, policy_delay=2, init_alpha=0.2, tau=0.5)
+    cfg = REDQConfig(**SMALL, n_critics=5, n_target=2, policy_delay=2, init_alpha=0.2, tau=0.5, gamma=0.9)
 
     def hints(step):
         return {"actor": (f"the actor and the temperature learn only when agent.updates is a multiple of policy_delay "
@@ -277,10 +286,12 @@ def _test_redq_update(f, rng: np.random.Generator) -> None:
 
 
 _REDQ_CRITIC = ("the critic step differs: FIRST the subset (your sample_subset(N, M, agent.generator)), then the "
-                "target with it under torch.no_grad(), then the loss of ALL N critics, zero_grad, backward, step, and "
-                "the Polyak update of the target critics after every critic step")
-_REDQ_ACTOR = ("The actor's loss uses the MEAN of all N online critics at the sampled action; alpha detached; "
-               "backward only into the actor's parameters")
+                "target with it under torch.no_grad() (alpha = exp(log_alpha), gamma = agent.cfg.gamma), then the "
+                "loss of ALL N critics, zero_grad, backward, step, and the Polyak update of the target critics after "
+                "every critic step")
+_REDQ_ACTOR = ("The actor's loss uses the MEAN of all N online critics at the sampled action; alpha = "
+               "exp(agent.log_alpha) detached (it learns: not cfg.init_alpha, where it starts); backward only into "
+               "the actor's parameters")
 
 
 # -- wrong answers -------------------------------------------------------------------------
@@ -297,6 +308,48 @@ def _misconfigured(update, field: str, value):
             setattr(agent.cfg, field, kept)
 
     return wrong
+
+
+def _alpha_from_config(update):
+    """``update`` with alpha taken as cfg.init_alpha wherever it appears (target and actor loss),
+    the temperature still learning: the mistake of reading the config instead of log_alpha."""
+
+    def wrong(agent, batch):
+        kept, start = agent.log_alpha.detach().clone(), math.log(agent.cfg.init_alpha)
+        with torch.no_grad():
+            agent.log_alpha.fill_(start)
+        info = update(agent, batch)
+        with torch.no_grad():  # the temperature's step does not depend on its value: keep it
+            agent.log_alpha.add_(kept - start)
+        return info
+
+    return wrong
+
+
+def _sac_update_actor_alpha_from_config(agent, batch):
+    """SAC's update whose actor loss (only) uses cfg.init_alpha instead of exp(log_alpha)."""
+    b = {k: torch.from_numpy(v) for k, v in batch.items()}
+    with torch.no_grad():
+        next_act, next_log_pi = agent.actor(b["next_obs"], generator=agent.generator)
+        y = soft_target(b["rew"], b["terminated"], agent.critic_target(b["next_obs"], next_act), next_log_pi,
+                        agent.log_alpha.exp(), agent.cfg.gamma)
+    loss = 0.5 * critic_loss(agent.critic(b["obs"], b["act"]), y)
+    agent.optimizers["critic"].zero_grad()
+    loss.backward()
+    agent.optimizers["critic"].step()
+    act, log_pi = agent.actor(b["obs"], generator=agent.generator)
+    actor_loss = soft_actor_loss(agent.critic(b["obs"], act).min(0).values, log_pi, agent.cfg.init_alpha)
+    agent.optimizers["actor"].zero_grad()
+    actor_loss.backward(inputs=list(agent.actor.parameters()))
+    agent.optimizers["actor"].step()
+    alpha_loss = temperature_loss(agent.log_alpha, log_pi, agent.target_entropy)
+    agent.optimizers["alpha"].zero_grad()
+    alpha_loss.backward()
+    agent.optimizers["alpha"].step()
+    polyak_(agent.critic_target, agent.critic, agent.cfg.tau)
+    agent.updates += 1
+    return {"critic_loss": loss.detach(), "actor_loss": actor_loss.detach(), "alpha": agent.cfg.init_alpha,
+            "entropy": -log_pi.detach().mean()}
 
 
 def _reported(update, **changes):
@@ -362,6 +415,9 @@ register(
         wrong_answers=[
             WrongAnswer(_misconfigured(sac_update, "tau", 0.0), "Polyak averaging"),
             WrongAnswer(_reported(sac_update, critic_loss=lambda v: 2 * v), "factor 1/2"),
+            WrongAnswer(_misconfigured(sac_update, "gamma", 0.99), "gamma = agent.cfg.gamma"),
+            WrongAnswer(_alpha_from_config(sac_update), "alpha = exp(log_alpha)"),
+            WrongAnswer(_sac_update_actor_alpha_from_config, "not cfg.init_alpha"),
         ],
     ),
     Exercise(
@@ -403,6 +459,8 @@ register(
         wrong_answers=[
             WrongAnswer(_misconfigured(redq_update, "policy_delay", 1), "multiple of policy_delay"),
             WrongAnswer(_reported(redq_update, entropy=None), "'entropy'"),
+            WrongAnswer(_misconfigured(redq_update, "gamma", 0.99), "gamma = agent.cfg.gamma"),
+            WrongAnswer(_alpha_from_config(redq_update), "alpha = exp(log_alpha)"),
         ],
     ),
 )
