@@ -295,7 +295,7 @@ def _test_sync_write(f, rng: np.random.Generator) -> None:
     for addr, size, values in cases:
         want = p.sync_write(addr, size, values)
         got = _bytes_of(f(addr, size, dict(values)), "your packet")
-        if got == want:
+        if got == want or _same_servos_in_another_order(got, want, size):
             continue
         what = (f"your SYNC_WRITE of {size}-byte values {values} at address {addr} is {fmt(got)}, "
                 f"expected {fmt(want)}")
@@ -314,6 +314,18 @@ def _test_sync_write(f, rng: np.random.Generator) -> None:
         if got[:-1] == want[:-1]:
             raise Wrong(what + ": only the checksum is off")
         raise Wrong(what)
+
+
+def _same_servos_in_another_order(got: bytes, want: bytes, size: int) -> bool:
+    """The packet ``want`` with its servos' blocks (ID and value) in another order, and its
+    checksum right: as valid, since each servo reads its own block wherever it is."""
+    start, step = 7, 1 + size  # FF FF ID LENGTH INSTRUCTION ADDRESS SIZE, then the blocks, then the checksum
+
+    def blocks(packet: bytes) -> list[bytes]:
+        return sorted(packet[k:k + step] for k in range(start, len(packet) - 1, step))
+
+    return (len(got) == len(want) and got[:start] == want[:start] and blocks(got) == blocks(want)
+            and got[-1] == p.checksum(got[2:-1]))
 
 
 def _sync_big_endian(addr, size, values):
