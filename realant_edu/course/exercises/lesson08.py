@@ -129,6 +129,21 @@ def _compare(mine, lib, step, what, hints: dict[str, str]) -> None:
                     f"{float(lib.log_alpha):.6f}: " + _HINTS["alpha"])
 
 
+def _as_after_some_updates(agents, rng: np.random.Generator) -> None:
+    """Move the online critics away from their targets and the temperature away from its
+    start, the same way in each agent, as some updates would: in a new agent the critics are
+    copies and alpha is cfg.init_alpha, so an answer reading agent.critic or cfg.init_alpha
+    would give the right numbers."""
+    with torch.no_grad():
+        for params in zip(*(agent.critic.parameters() for agent in agents)):
+            noise = torch.from_numpy(rng.normal(0.0, 0.05, params[0].shape)).to(params[0].dtype)
+            for p in params:
+                p.add_(noise)
+        shift = float(rng.uniform(0.5, 1.0))
+        for agent in agents:
+            agent.log_alpha.add_(shift)
+
+
 def _paired_updates(agent_class, cfg, reference, f, rng: np.random.Generator, updates: int, hints):
     """Your update ``f`` and the library's ``reference`` on two agents started from the same
     weights, on the same batches; after each update checks the count, the weights (``hints(step)``:
@@ -203,21 +218,6 @@ def _test_subset(f, rng: np.random.Generator) -> None:
 
 
 # -- 08.6 REDQ's ensemble target -----------------------------------------------------------
-def _as_after_some_updates(agents, rng: np.random.Generator) -> None:
-    """Move the online critics away from their targets and the temperature away from its
-    start, the same way in each agent, as some updates would: in a new agent the critics are
-    copies and alpha is cfg.init_alpha, so an answer reading agent.critic or cfg.init_alpha
-    would give the right numbers."""
-    with torch.no_grad():
-        for params in zip(*(agent.critic.parameters() for agent in agents)):
-            noise = torch.from_numpy(rng.normal(0.0, 0.05, params[0].shape)).to(params[0].dtype)
-            for p in params:
-                p.add_(noise)
-        shift = float(rng.uniform(0.5, 1.0))
-        for agent in agents:
-            agent.log_alpha.add_(shift)
-
-
 def _redq_target_from_online_critics(agent: REDQ, b, subset) -> torch.Tensor:
     """A typical mistake: the target read from the online critics instead of agent.critic_target."""
     with torch.no_grad():
