@@ -317,15 +317,18 @@ def _test_sync_write(f, rng: np.random.Generator) -> None:
 
 
 def _same_servos_in_another_order(got: bytes, want: bytes, size: int) -> bool:
-    """The packet ``want`` with its servos' blocks (ID and value) in another order, and its
-    checksum right: as valid, since each servo reads its own block wherever it is."""
-    start, step = 7, 1 + size  # FF FF ID LENGTH INSTRUCTION ADDRESS SIZE, then the blocks, then the checksum
+    """The packet ``want`` with its servos' blocks (ID and value) in another order, and valid
+    (``protocol.decode``: header, length, checksum): as good, since each servo reads its own block."""
+    try:
+        mine, right = p.decode(got), p.decode(want)
+    except p.PacketError:
+        return False
 
-    def blocks(packet: bytes) -> list[bytes]:
-        return sorted(packet[k:k + step] for k in range(start, len(packet) - 1, step))
+    def blocks(params: bytes) -> list[bytes]:  # after the address and the size
+        return sorted(params[k:k + 1 + size] for k in range(2, len(params), 1 + size))
 
-    return (len(got) == len(want) and got[:start] == want[:start] and blocks(got) == blocks(want)
-            and got[-1] == p.checksum(got[2:-1]))
+    return ((mine.servo_id, mine.code, mine.params[:2]) == (right.servo_id, right.code, right.params[:2])
+            and len(mine.params) == len(right.params) and blocks(mine.params) == blocks(right.params))
 
 
 def _sync_big_endian(addr, size, values):
